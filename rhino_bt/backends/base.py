@@ -1,0 +1,91 @@
+"""The Backend protocol: what the runtime reads from a robot and writes to it every tick.
+
+A backend is the tick loop's only window on the world (DESIGN §2): ``read()`` gives the robot's
+measured joints and what perception sees of the human, ``write()`` takes joint position
+targets. The dry kinematic stand-in, the MuJoCo simulation and the real H1 over DDS all
+implement it; none of them knows anything about trees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from rhino_bt.robots.profile import RobotProfile
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """The robot as measured.
+
+    Args:
+        q: joint positions, in the profile's order (rad).
+        dq: joint velocities (rad/s).
+        key_points: the safety key points (14 x 3, metres, robot base frame), when the
+            backend computes them; None lets the safety supervisor do its own kinematics.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    key_points: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class HumanObservation:
+    """What perception reports of the human this tick.
+
+    Args:
+        hand_points: wrist and four finger points per hand (10 x 3, metres, robot base frame).
+    """
+
+    hand_points: np.ndarray
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One tick's reading.
+
+    Args:
+        t: the backend's time (s).
+        robot: the measured robot state.
+        human: the human observation, or None when perception has nothing this tick.
+    """
+
+    t: float
+    robot: RobotState
+    human: HumanObservation | None
+
+
+@dataclass(frozen=True)
+class Command:
+    """Joint position targets for one tick.
+
+    Args:
+        q: targets in the profile's order.
+        hold: True when this is a hold of the measured pose (safety pause or fault).
+        source: what produced it (a skill's name, ``idle`` or ``safety``), for logs.
+    """
+
+    q: np.ndarray
+    hold: bool = False
+    source: str = ""
+
+
+class Backend(Protocol):
+    """A robot the tick loop can drive."""
+
+    profile: RobotProfile
+
+    def read(self, t: float) -> Observation:
+        """The robot and human as of time ``t`` (the tick's deadline)."""
+        ...
+
+    def write(self, command: Command) -> None:
+        """Send this tick's joint targets."""
+        ...
+
+    def close(self) -> None:
+        """Stop driving the robot (hold, then release)."""
+        ...

@@ -1,0 +1,217 @@
+"""Scenario -> py_trees tree: the only place that knows the tree's shape (DESIGN §5).
+
+The compiled tree reads like the scenario: one branch per intention case, showing which
+intention leads to which skill through which guard, resolver and interrupt::
+
+    SafetyGuard "dining"                                  parallel root
+    ├── SafetySupervisor                                  every tick
+    └── Sequence "task"
+        ├── AcceptIntention                               rules 1-5
+        └── IntentionSwitch "react"                       one branch per intention case
+            ├── Sequence "pointing_can -> pick_can"
+            │   ├── IntentionGuard "pointing_can"
+            │   └── OccupancyResolver "pick_can needs [any, empty]"
+            │       └── ReverseSkillInterrupt "undo: place_can"
+            │           ├── SkillLeaf "pick_can"
+            │           └── SkillLeaf "place_can (reverse)"
+            ├── Sequence "washing -> brush_with_sponge"
+            │   ├── IntentionGuard "washing"
+            │   └── OccupancyResolver "brush_with_sponge needs [plate, sponge]"
+            │       ├── ...  one child per possible prerequisite
+            │       └── SkillLeaf "brush_with_sponge"
+            └── SkillLeaf "idle"
+
+Cancel intentions have no branch: accepting one leaves no owner, and idle runs.
+Each compiled tree has its own blackboard namespace; :class:`CompiledTree` is the runtime's
+handle on it (write a tick's inputs, tick, read the command).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import py_trees
+
+from rhino_bt.backends.base import Command, Observation
+from rhino_bt.intent.debouncer import IntentReading
+from rhino_bt.nodes import blackboard
+from rhino_bt.nodes.accept import AcceptIntention
+from rhino_bt.nodes.guard import IntentionGuard
+from rhino_bt.nodes.interrupt import ReverseSkillInterrupt
+from rhino_bt.nodes.planner import PlannerState, Role
+from rhino_bt.nodes.resolver import OccupancyResolver, SkillNode
+from rhino_bt.nodes.safety import KeyPoints, SafetyGuard, SafetyReport, SafetySupervisor
+from rhino_bt.nodes.skill import SkillLeaf
+from rhino_bt.nodes.switch import IntentionSwitch
+from rhino_bt.occupancy import OccupancyGraph
+from rhino_bt.policies.base import Policy, PolicyFactory
+from rhino_bt.scenario import HANDS, IDLE, Condition, OnInterrupt, Scenario, Skill, SuccessSpec
+
+RETURN_SUCCESS = SuccessSpec(threshold=0.999, warmup_s=0.0)
+"""Return-to-start ends when the saved pose is reached, with no warm-up."""
+
+
+def describe_condition(scenario: Scenario, condition: Condition) -> str:
+    """A condition in the paper's notation: ``[any, empty]`` plus world values (``lamp=on``)."""
+    hands = ", ".join(condition.get(hand, "any") for hand in HANDS if hand in scenario.hands)
+    world = [f"{name}={condition[name]}" for name in scenario.state if name in condition]
+    return f"[{hands}]" + (" " + " ".join(world) if world else "")
+
+
+def case_label(intention: str, when: Condition) -> str:
+    """``pointing_table[right: can]`` for a case with a ``when``, else the intention's name."""
+    if not when:
+        return intention
+    return intention + "[" + ", ".join(f"{k}: {v}" for k, v in when.items()) + "]"
+
+
+@dataclass
+class CompiledTree:
+    """A compiled scenario: the py_trees root and the runtime's handle on its blackboard.
+
+    Args:
+        scenario: the scenario it was compiled from.
+        root: the SafetyGuard root.
+        namespace: the tree's own blackboard namespace.
+        planner: the shared planner state.
+    """
+
+    scenario: Scenario
+    root: SafetyGuard
+    namespace: str
+    planner: PlannerState
+
+    def __post_init__(self) -> None:
+        self._io = blackboard.client(
+            "runtime",
+            self.namespace,
+            write=(blackboard.OBSERVATION, blackboard.INTENT, blackboard.CLOCK, blackboard.COMMAND),
+            read=(blackboard.SAFETY,),
+        )
+
+    def tick(self, clock: blackboard.TickClock, observation: Observation, reading: IntentReading) -> Command | None:
+        """Tick the tree once with this tick's inputs.
+
+        Args:
+            clock: the tick's number, time and period.
+            observation: the backend's reading.
+            reading: the debouncer's output.
+
+        Returns:
+            The command the tree produced, or None when no node wrote one.
+        """
+        io = self._io
+        io.clock = clock
+        io.observation = observation
+        io.intent = reading
+        io.command = None
+        self.root.tick_once()
+        command: Command | None = io.command
+        return command
+
+    @property
+    def safety(self) -> SafetyReport:
+        """The supervisor's latest report."""
+        report: SafetyReport = self._io.safety
+        return report
+
+    @property
+    def paused(self) -> bool:
+        """Whether the task tree was paused by the safety guard on the last tick."""
+        return self.root.paused
+
+
+class _Builder:
+    def __init__(self, scenario: Scenario, policies: PolicyFactory, namespace: str) -> None:
+        self.scenario = scenario
+        self.policies = policies
+        self.namespace = namespace
+        self.graph = OccupancyGraph(scenario)
+        self._policy_cache: dict[str, Policy] = {}
+
+    def policy(self, skill: Skill) -> Policy:
+        if skill.name not in self._policy_cache:
+            self._policy_cache[skill.name] = self.policies.policy_for(skill)
+        return self._policy_cache[skill.name]
+
+    def skill_node(self, skill: Skill) -> SkillNode:
+        """A skill's leaf, wrapped in its interrupt decorator when rule 6 needs one."""
+        leaf = SkillLeaf(skill, self.policy(skill), self.namespace)
+        if not skill.is_manipulation or skill.on_interrupt in (OnInterrupt.FINISH, OnInterrupt.NONE):
+            return leaf
+        if skill.on_interrupt is OnInterrupt.REVERSE and skill.reverse is not None:
+            reverse = self.scenario.skills[skill.reverse]
+            undo = SkillLeaf(
+                reverse, self.policy(reverse), self.namespace, role=Role.REVERSE,
+                label=f"{reverse.name} (reverse)",
+            )
+            label = f"undo: {reverse.name}"
+        else:
+            undo = SkillLeaf(
+                skill, self.policies.return_policy(skill), self.namespace,
+                role=Role.RETURN_TO_START, success=RETURN_SUCCESS, label=f"{skill.name}: return to start",
+            )
+            label = "undo: return to start"
+        return ReverseSkillInterrupt(leaf, undo, label, self.namespace)
+
+    def prerequisites(self, target: Skill) -> list[Skill]:
+        """Every skill that some plan for ``target`` may insert, in declaration order."""
+        used: set[str] = set()
+        for state in self.graph.graph.nodes:
+            steps = self.graph.plan(state, target.precondition)
+            if steps:
+                used.update(steps)
+        return [s for s in self.scenario.skills.values() if s.name in used and s.name != target.name]
+
+    def branch(self, intention: str, case: int) -> py_trees.behaviour.Behaviour:
+        spec = self.scenario.intentions[intention].cases[case]
+        assert spec.skill is not None
+        target = self.scenario.skills[spec.skill]
+        label = case_label(intention, spec.when)
+        children = [self.skill_node(s) for s in self.prerequisites(target)]
+        children.append(self.skill_node(target))
+        resolver = OccupancyResolver(
+            target, intention, case, children,
+            f"{target.name} needs {describe_condition(self.scenario, target.precondition)}",
+            self.namespace,
+        )
+        guard = IntentionGuard(intention, case, label, self.namespace)
+        return py_trees.composites.Sequence(f"{label} -> {target.name}", memory=False, children=[guard, resolver])
+
+    def build(self, key_points: KeyPoints | None) -> CompiledTree:
+        branches: dict[tuple[str, int], py_trees.behaviour.Behaviour] = {}
+        for name, intention in self.scenario.intentions.items():
+            for index, case in enumerate(intention.cases):
+                if case.cancel or case.skill is None or case.skill == IDLE:
+                    continue
+                branches[(name, index)] = self.branch(name, index)
+        idle_skill = self.scenario.skills[IDLE]
+        idle = SkillLeaf(idle_skill, self.policy(idle_skill), self.namespace, role=Role.IDLE)
+        react = IntentionSwitch(branches, idle, "react", self.namespace)
+        task = py_trees.composites.Sequence(
+            "task", memory=False, children=[AcceptIntention(self.namespace), react]
+        )
+        supervisor = SafetySupervisor(self.scenario.safety, self.namespace, key_points)
+        root = SafetyGuard(supervisor, task, self.scenario.id, self.namespace)
+        planner = PlannerState(self.scenario, self.graph)
+        writer = blackboard.client("compile", self.namespace, write=(blackboard.PLANNER,))
+        writer.planner = planner
+        return CompiledTree(self.scenario, root, self.namespace, planner)
+
+
+def compile_tree(
+    scenario: Scenario, policies: PolicyFactory, *, key_points: KeyPoints | None = None
+) -> CompiledTree:
+    """Compile a validated scenario into a py_trees tree with its own blackboard namespace.
+
+    Args:
+        scenario: the scenario (from :func:`rhino_bt.dsl.load_scenario`).
+        policies: makes each skill's policy (``--dry``: the timed stand-ins).
+        key_points: the robot kinematics for the safety supervisor; None takes the key
+            points the backend reports.
+
+    Returns:
+        The compiled tree.
+    """
+    namespace = blackboard.new_namespace(scenario.id)
+    return _Builder(scenario, policies, namespace).build(key_points)

@@ -1,0 +1,41 @@
+"""The lifecycle shared by rhino-bt's nodes: py_trees' behaviour lifecycle, kept lean.
+
+Every node is a :class:`py_trees.behaviour.Behaviour` with the usual template methods
+(``initialise`` when it starts, ``update`` every tick, ``terminate`` when it stops). The tree is
+ticked at 30 Hz beside a real-time controller, so :meth:`RhinoBehaviour.tick` is py_trees'
+own tick algorithm without the per-tick debug string formatting: the same calls, in the same
+order, with the same statuses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import py_trees
+from py_trees.common import Status
+
+from rhino_bt.nodes import blackboard
+
+
+class RhinoBehaviour(py_trees.behaviour.Behaviour):  # type: ignore[misc]
+    """A py_trees behaviour bound to one tree's blackboard namespace.
+
+    Args:
+        name: the node's name, as DOT and logs show it.
+        namespace: the tree's blackboard namespace.
+    """
+
+    def __init__(self, name: str, namespace: str) -> None:
+        super().__init__(name)
+        self.namespace = namespace
+        self.bb = blackboard.client(name, namespace, read=(blackboard.PLANNER,))
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """py_trees' tick: initialise if not running, update, stop when done, yield self."""
+        if self.status != Status.RUNNING:
+            self.initialise()
+        new_status = self.update()
+        if new_status != Status.RUNNING:
+            self.stop(new_status)
+        self.status = new_status
+        yield self

@@ -1,0 +1,155 @@
+"""SafetyGuard and SafetySupervisor: the parallel root that halts the robot near a human hand.
+
+SafetySupervisor (every tick, before anything else):
+
+- Minimum distance between the robot's safety key points (14: seven per arm) and the human's
+  hand points (10: wrist and four fingers per hand), and the pair that attains it.
+- Unsafe when that distance is below ``threshold_m``, or when there has been no human
+  observation for ``perception_timeout_frames`` ticks (fail safe: what cannot be seen may be
+  close). While perception is lost for fewer ticks, the last decision stands.
+- Hysteresis: once unsafe, safe again only after ``resume_frames`` consecutive ticks with an
+  observation and a distance of at least ``threshold_m + resume_margin_m``.
+- Status: SUCCESS when safe, FAILURE when unsafe. Writes ``safety`` (a :class:`SafetyReport`).
+
+SafetyGuard (the root; a parallel of the supervisor and the task tree):
+
+- Ticks the supervisor every tick; while it says unsafe, the task tree is not ticked at all
+  (rule 10): no skill advances, timeouts, warm-ups and cooldowns stand still, and the command
+  is the measured pose at the onset of the pause, held without drift.
+- When the supervisor says safe again, the task tree is ticked as before: the running skill
+  resumes where it stopped.
+- Always RUNNING.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from rhino_bt.backends.base import Command, Observation
+from rhino_bt.nodes import blackboard
+from rhino_bt.nodes.base import RhinoBehaviour
+from rhino_bt.scenario import SafetyParams
+
+KeyPoints = Callable[[np.ndarray], np.ndarray]
+"""Joint positions -> robot safety key points (N x 3), e.g. forward kinematics."""
+
+
+@dataclass(frozen=True)
+class SafetyReport:
+    """The supervisor's verdict for one tick.
+
+    Args:
+        unsafe: whether the task tree is paused.
+        min_dist_m: the minimum robot-human distance, or None without an observation.
+        pair: (robot key point index, human point index) of that distance, or None.
+        missing_frames: consecutive ticks without a human observation.
+    """
+
+    unsafe: bool
+    min_dist_m: float | None
+    pair: tuple[int, int] | None
+    missing_frames: int
+
+
+def nearest_pair(robot: np.ndarray, human: np.ndarray) -> tuple[float, tuple[int, int]]:
+    """The minimum distance between two point sets and the indices that attain it."""
+    diff = robot[:, None, :] - human[None, :, :]
+    d2 = np.einsum("ijk,ijk->ij", diff, diff)
+    flat = int(np.argmin(d2))
+    i, j = divmod(flat, d2.shape[1])
+    return float(np.sqrt(d2[i, j])), (i, j)
+
+
+class SafetySupervisor(RhinoBehaviour):
+    """The distance check with hysteresis (see the module docstring).
+
+    Args:
+        params: the scenario's safety parameters.
+        namespace: the tree's blackboard namespace.
+        key_points: computes the robot's key points from its joints; None takes them from
+            the observation (``RobotState.key_points``).
+    """
+
+    def __init__(self, params: SafetyParams, namespace: str, key_points: KeyPoints | None = None) -> None:
+        super().__init__("SafetySupervisor", namespace)
+        self.params = params
+        self.key_points = key_points
+        self.unsafe = False
+        self._missing = 0
+        self._clear = 0
+        self.bb = blackboard.client(
+            self.name, namespace, read=(blackboard.OBSERVATION,), write=(blackboard.SAFETY,)
+        )
+
+    def _robot_points(self, observation: Observation) -> np.ndarray:
+        if self.key_points is not None:
+            return self.key_points(observation.robot.q)
+        if observation.robot.key_points is None:
+            raise RuntimeError("the backend gives no key points and no kinematics was supplied")
+        return observation.robot.key_points
+
+    def update(self) -> Status:
+        """Decide safe or unsafe for this tick and publish the report."""
+        observation: Observation = self.bb.observation
+        p = self.params
+        distance: float | None = None
+        pair: tuple[int, int] | None = None
+        if observation.human is None:
+            self._missing += 1
+            self._clear = 0
+            if self._missing >= p.perception_timeout_frames:
+                self.unsafe = True
+        else:
+            self._missing = 0
+            distance, pair = nearest_pair(self._robot_points(observation), observation.human.hand_points)
+            if distance < p.threshold_m:
+                self.unsafe = True
+                self._clear = 0
+            elif self.unsafe:
+                self._clear = self._clear + 1 if distance >= p.threshold_m + p.resume_margin_m else 0
+                if self._clear >= p.resume_frames:
+                    self.unsafe, self._clear = False, 0
+        self.bb.safety = SafetyReport(self.unsafe, distance, pair, self._missing)
+        return Status.FAILURE if self.unsafe else Status.SUCCESS
+
+
+class SafetyGuard(py_trees.composites.Composite):  # type: ignore[misc]
+    """Parallel root: the supervisor every tick, the task tree only while safe.
+
+    Args:
+        supervisor: the safety supervisor.
+        task: the task tree.
+        label: what DOT shows (the scenario's id).
+        namespace: the tree's blackboard namespace.
+    """
+
+    def __init__(self, supervisor: SafetySupervisor, task: py_trees.behaviour.Behaviour, label: str, namespace: str) -> None:
+        super().__init__(label, children=[supervisor, task])
+        self.supervisor = supervisor
+        self.task = task
+        self.paused = False
+        self._hold: np.ndarray | None = None
+        self.bb = blackboard.client(
+            label, namespace, read=(blackboard.OBSERVATION,), write=(blackboard.COMMAND,)
+        )
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """Supervisor first; then the task tree, or the hold of the onset pose."""
+        if self.status != Status.RUNNING:
+            self.initialise()
+        yield from self.supervisor.tick()
+        if self.supervisor.unsafe:
+            if not self.paused or self._hold is None:
+                self._hold = self.bb.observation.robot.q.copy()
+            self.paused = True
+            self.bb.command = Command(self._hold, hold=True, source="safety")
+        else:
+            self.paused = False
+            yield from self.task.tick()
+        self.status = Status.RUNNING
+        yield self

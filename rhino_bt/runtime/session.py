@@ -1,0 +1,57 @@
+"""Putting a run together: scenario or script, backend, policies, clock, log.
+
+``rhino-bt tick`` and the tests go through :func:`run_dry`; the simulation and the real robot
+add their own ``run_*`` beside it as they come.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rhino_bt.backends.dry import DryBackend
+from rhino_bt.compile import compile_tree
+from rhino_bt.intent.source import ScriptIntentionSource
+from rhino_bt.occupancy import initial_state
+from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
+from rhino_bt.robots.h1 import PROFILES
+from rhino_bt.runtime.clock import SimClock
+from rhino_bt.runtime.log import TickLog
+from rhino_bt.runtime.loop import TickLoop
+from rhino_bt.runtime.summary import RunSummary
+from rhino_bt.scenario import OutcomeEvent, Scenario, Script
+
+
+def script_for(scenario: Scenario, seconds: float) -> Script:
+    """An empty script (the human idles) for running a bare scenario."""
+    return Script(scenario=scenario, duration_s=seconds, source=scenario.source)
+
+
+def run_dry(script: Script, *, seconds: float | None = None, log_path: str | Path | None = None) -> RunSummary:
+    """Run a script with the timed stand-in policies on the simulated clock.
+
+    Deterministic: the same script gives the same log, tick for tick (apart from the
+    wall-clock field ``dt_ms``).
+
+    Args:
+        script: the script to play.
+        seconds: how long to run; the script's ``duration_s`` when None.
+        log_path: where to write the JSON-lines tick log, or None.
+
+    Returns:
+        The run's summary.
+    """
+    scenario = script.scenario
+    profile = PROFILES[scenario.robot]
+    outcomes = ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent))
+    tree = compile_tree(scenario, DryPolicies(profile, outcomes))
+    q0 = profile.idle_pose(initial_state(scenario).as_dict())
+    backend = DryBackend(profile, script, q0, scenario.period_s)
+    source = ScriptIntentionSource(script, list(scenario.intentions))
+    log = TickLog(log_path) if log_path is not None else None
+    try:
+        loop = TickLoop(tree, backend, source, SimClock(), log)
+        return loop.run(seconds if seconds is not None else script.duration_s)
+    finally:
+        if log is not None:
+            log.close()
+        backend.close()
