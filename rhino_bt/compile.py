@@ -82,7 +82,7 @@ class CompiledTree:
     planner: PlannerState
 
     def __post_init__(self) -> None:
-        self._io = blackboard.client(
+        self._io = blackboard.Ports(
             "runtime",
             self.namespace,
             write=(blackboard.OBSERVATION, blackboard.INTENT, blackboard.CLOCK, blackboard.COMMAND),
@@ -101,18 +101,19 @@ class CompiledTree:
             The command the tree produced, or None when no node wrote one.
         """
         io = self._io
-        io.clock = clock
-        io.observation = observation
-        io.intent = reading
-        io.command = None
-        self.root.tick_once()
-        command: Command | None = io.command
+        io.clock.set(clock)
+        io.observation.set(observation)
+        io.intent.set(reading)
+        io.command.set(None)
+        for _ in self.root.tick():
+            pass
+        command: Command | None = io.command.get()
         return command
 
     @property
     def safety(self) -> SafetyReport:
         """The supervisor's latest report."""
-        report: SafetyReport = self._io.safety
+        report: SafetyReport = self._io.safety.get()
         return report
 
     @property

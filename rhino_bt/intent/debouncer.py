@@ -90,26 +90,25 @@ class Debouncer:
         p = np.asarray(probabilities, dtype=float)
         if p.shape != (len(self.classes),):
             raise ValueError(f"expected {len(self.classes)} probabilities, got shape {p.shape}")
-        if not np.all(np.isfinite(p)):
+        if not np.isfinite(p.sum()):
             raise ValueError("intention probabilities hold NaN or inf")
         self._sum += p - self._frames[self._next]
         self._frames[self._next] = p
         self._next = (self._next + 1) % self.window
         self._filled = min(self._filled + 1, self.window)
-        average = self._sum / self._filled
-        best = float(average.max())
-        # float sums drift: treat values within 1e-9 of the best as tied
-        tied = np.flatnonzero(average >= best - 1e-9)
-        chosen = self._candidate if self._candidate in tied else int(tied[0])
+        total = self._sum
+        best = int(total.argmax())  # the first maximum: declaration order breaks ties
+        # float sums drift: a previous candidate within 1e-9 of the best counts as tied, and stays
+        chosen = self._candidate if self._candidate >= 0 and total[self._candidate] >= total[best] - 1e-9 else best
         if chosen == self._candidate:
             self._count += 1
         else:
             self._candidate, self._count = chosen, 1
             self._run_id += 1
         return IntentReading(
-            raw=self.classes[int(np.argmax(p))],
+            raw=self.classes[int(p.argmax())],
             candidate=self.classes[chosen],
             count=self._count,
             run_id=self._run_id,
-            confidence=float(average[chosen]),
+            confidence=float(total[chosen]) / self._filled,
         )

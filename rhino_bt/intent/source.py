@@ -59,4 +59,5 @@ class ScriptIntentionSource:
 
     def probabilities(self, t: float) -> np.ndarray:
         """One-hot probabilities of the intention shown at ``t``."""
-        return self._onehot[self.intention_at(t)]
+        row: np.ndarray = self._onehot[self.intention_at(t)]
+        return row

@@ -24,14 +24,14 @@ class AcceptIntention(RhinoBehaviour):
 
     def __init__(self, namespace: str) -> None:
         super().__init__("AcceptIntention", namespace)
-        self.bb = blackboard.client(
+        self.bb = blackboard.Ports(
             self.name, namespace, read=(blackboard.PLANNER, blackboard.INTENT, blackboard.CLOCK)
         )
 
     def update(self) -> Status:
         """Feed the reading to the planner; SUCCESS."""
-        planner = self.bb.planner
-        clock = self.bb.clock
+        planner = self.bb.planner.get()
+        clock = self.bb.clock.get()
         planner.begin_tick(clock.tick, clock.t, clock.dt)
-        planner.consider(self.bb.intent)
+        planner.consider(self.bb.intent.get())
         return Status.SUCCESS

@@ -17,7 +17,7 @@ from py_trees.common import Status
 from rhino_bt.nodes import blackboard
 
 
-class RhinoBehaviour(py_trees.behaviour.Behaviour):  # type: ignore[misc]
+class RhinoBehaviour(py_trees.behaviour.Behaviour):
     """A py_trees behaviour bound to one tree's blackboard namespace.
 
     Args:
@@ -28,7 +28,7 @@ class RhinoBehaviour(py_trees.behaviour.Behaviour):  # type: ignore[misc]
     def __init__(self, name: str, namespace: str) -> None:
         super().__init__(name)
         self.namespace = namespace
-        self.bb = blackboard.client(name, namespace, read=(blackboard.PLANNER,))
+        self.bb = blackboard.Ports(name, namespace, read=(blackboard.PLANNER,))
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         """py_trees' tick: initialise if not running, update, stop when done, yield self."""
@@ -39,3 +39,9 @@ class RhinoBehaviour(py_trees.behaviour.Behaviour):  # type: ignore[misc]
             self.stop(new_status)
         self.status = new_status
         yield self
+
+    def stop(self, new_status: Status = Status.INVALID) -> None:
+        """py_trees' stop: terminate, take the new status, reset the tick iterator."""
+        self.terminate(new_status)
+        self.status = new_status
+        self.iterator = self.tick()

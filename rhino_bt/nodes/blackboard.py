@@ -19,6 +19,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import py_trees
 
@@ -69,3 +70,58 @@ def client(
     for key in write:
         bb.register_key(key, access=py_trees.common.Access.WRITE)
     return bb
+
+
+class Port:
+    """One key of a node's blackboard client, fast enough for the 30 Hz path.
+
+    The key is registered with the node's py_trees client, so blackboard views show who reads
+    and writes what. Reads and writes go straight to the blackboard's storage unless py_trees'
+    activity stream is on (for debugging), in which case they go through the client and are
+    recorded as usual.
+
+    Args:
+        bb: the node's client, with ``key`` registered.
+        key: the key, relative to the client's namespace.
+    """
+
+    __slots__ = ("_bb", "key", "path")
+
+    def __init__(self, bb: py_trees.blackboard.Client, key: str) -> None:
+        self._bb = bb
+        self.key = key
+        self.path = bb.namespace.rstrip("/") + "/" + key
+
+    def get(self) -> Any:
+        """The key's value."""
+        if py_trees.blackboard.Blackboard.activity_stream is None:
+            return py_trees.blackboard.Blackboard.storage[self.path]
+        return getattr(self._bb, self.key)
+
+    def set(self, value: object) -> None:
+        """Write the key."""
+        if py_trees.blackboard.Blackboard.activity_stream is None:
+            py_trees.blackboard.Blackboard.storage[self.path] = value
+        else:
+            setattr(self._bb, self.key, value)
+
+
+class Ports:
+    """A node's blackboard client and one :class:`Port` attribute per registered key.
+
+    ``ports.planner.get()`` reads the ``planner`` key, ``ports.command.set(c)`` writes ``command``.
+
+    Args:
+        name: the owner's name.
+        namespace: the tree's namespace.
+        read: keys the owner reads.
+        write: keys the owner writes (and may read).
+    """
+
+    def __init__(self, name: str, namespace: str, *, read: Iterable[str] = (), write: Iterable[str] = ()) -> None:
+        self.client = client(name, namespace, read=read, write=write)
+        for key in (*read, *write):
+            setattr(self, key, Port(self.client, key))
+
+    def __getattr__(self, key: str) -> Port:
+        raise AttributeError(f"key '{key}' is not registered with this node's blackboard client")

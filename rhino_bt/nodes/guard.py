@@ -31,7 +31,7 @@ class IntentionGuard(RhinoBehaviour):
 
     def update(self) -> Status:
         """SUCCESS when the owner is this case, FAILURE otherwise."""
-        owner = self.bb.planner.owner
+        owner = self.bb.planner.get().owner
         if owner is not None and owner.intention == self.intention and owner.case == self.case:
             return Status.SUCCESS
         return Status.FAILURE

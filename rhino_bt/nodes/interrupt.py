@@ -30,7 +30,7 @@ from rhino_bt.nodes.skill import SkillLeaf
 from rhino_bt.policies.standin import ReturnToStartPolicy
 
 
-class ReverseSkillInterrupt(py_trees.composites.Composite):  # type: ignore[misc]
+class ReverseSkillInterrupt(py_trees.composites.Composite):
     """A manipulation skill and what undoes it (see the module docstring).
 
     Args:
@@ -45,7 +45,7 @@ class ReverseSkillInterrupt(py_trees.composites.Composite):  # type: ignore[misc
         self.forward = forward
         self.undo = undo
         self.undoing = False
-        self.bb = blackboard.client(label, namespace, read=(blackboard.PLANNER,))
+        self.bb = blackboard.Ports(label, namespace, read=(blackboard.PLANNER,))
 
     @property
     def skill_name(self) -> str:
@@ -57,7 +57,7 @@ class ReverseSkillInterrupt(py_trees.composites.Composite):  # type: ignore[misc
         if self.status != Status.RUNNING:
             self.undoing = False
             self.initialise()
-        planner: PlannerState = self.bb.planner
+        planner: PlannerState = self.bb.planner.get()
         if not self.undoing:
             unwind = planner.unwind
             run = self.forward.run

@@ -35,7 +35,7 @@ def skill_of(node: SkillNode) -> str:
     return node.skill_name if isinstance(node, ReverseSkillInterrupt) else node.skill.name
 
 
-class OccupancyResolver(py_trees.composites.Composite):  # type: ignore[misc]
+class OccupancyResolver(py_trees.composites.Composite):
     """Prerequisites, then the target (see the module docstring).
 
     Args:
@@ -62,7 +62,7 @@ class OccupancyResolver(py_trees.composites.Composite):  # type: ignore[misc]
         self.case = case
         self._by_skill = {skill_of(child): child for child in children}
         self._refused = False
-        self.bb = blackboard.client(label, namespace, read=(blackboard.PLANNER,))
+        self.bb = blackboard.Ports(label, namespace, read=(blackboard.PLANNER,))
 
     def _owns(self, planner: PlannerState) -> bool:
         owner = planner.owner
@@ -81,13 +81,13 @@ class OccupancyResolver(py_trees.composites.Composite):  # type: ignore[misc]
 
     def initialise(self) -> None:
         """Plan from the current state; refuse when no path exists."""
-        self._refused = not self._make_plan(self.bb.planner)
+        self._refused = not self._make_plan(self.bb.planner.get())
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         """Run the plan's head; move on, finish or fail as it ends."""
         if self.status != Status.RUNNING:
             self.initialise()
-        planner: PlannerState = self.bb.planner
+        planner: PlannerState = self.bb.planner.get()
         status = Status.FAILURE
         while not self._refused and planner.plan:
             child = self._by_skill[planner.plan[0]]

@@ -65,8 +65,65 @@ def nearest_pair(robot: np.ndarray, human: np.ndarray) -> tuple[float, tuple[int
     return float(np.sqrt(d2[i, j])), (i, j)
 
 
+def robot_points(observation: Observation, key_points: KeyPoints | None) -> np.ndarray:
+    """The robot's key points: from the kinematics when given, else as the backend reports.
+
+    Raises:
+        RuntimeError: when neither is available (a wiring bug, not user input).
+    """
+    if key_points is not None:
+        return key_points(observation.robot.q)
+    if observation.robot.key_points is None:
+        raise RuntimeError("the backend gives no key points and no kinematics was supplied")
+    return observation.robot.key_points
+
+
+class SafetyMonitor:
+    """The supervisor's decision, free of py_trees: distance, perception timeout, hysteresis.
+
+    Args:
+        params: the scenario's safety parameters.
+    """
+
+    def __init__(self, params: SafetyParams) -> None:
+        self.params = params
+        self.unsafe = False
+        self._missing = 0
+        self._clear = 0
+
+    def update(self, robot_points: np.ndarray | None, hand_points: np.ndarray | None) -> SafetyReport:
+        """Decide safe or unsafe for this tick.
+
+        Args:
+            robot_points: the robot's key points (N x 3); unused when ``hand_points`` is None.
+            hand_points: the human's hand points (M x 3), or None without an observation.
+
+        Returns:
+            This tick's report.
+        """
+        p = self.params
+        distance: float | None = None
+        pair: tuple[int, int] | None = None
+        if hand_points is None or robot_points is None:
+            self._missing += 1
+            self._clear = 0
+            if self._missing >= p.perception_timeout_frames:
+                self.unsafe = True
+        else:
+            self._missing = 0
+            distance, pair = nearest_pair(robot_points, hand_points)
+            if distance < p.threshold_m:
+                self.unsafe = True
+                self._clear = 0
+            elif self.unsafe:
+                self._clear = self._clear + 1 if distance >= p.threshold_m + p.resume_margin_m else 0
+                if self._clear >= p.resume_frames:
+                    self.unsafe, self._clear = False, 0
+        return SafetyReport(self.unsafe, distance, pair, self._missing)
+
+
 class SafetySupervisor(RhinoBehaviour):
-    """The distance check with hysteresis (see the module docstring).
+    """The distance check with hysteresis as a node (see the module docstring).
 
     Args:
         params: the scenario's safety parameters.
@@ -77,48 +134,30 @@ class SafetySupervisor(RhinoBehaviour):
 
     def __init__(self, params: SafetyParams, namespace: str, key_points: KeyPoints | None = None) -> None:
         super().__init__("SafetySupervisor", namespace)
-        self.params = params
+        self.monitor = SafetyMonitor(params)
         self.key_points = key_points
-        self.unsafe = False
-        self._missing = 0
-        self._clear = 0
-        self.bb = blackboard.client(
+        self.bb = blackboard.Ports(
             self.name, namespace, read=(blackboard.OBSERVATION,), write=(blackboard.SAFETY,)
         )
 
-    def _robot_points(self, observation: Observation) -> np.ndarray:
-        if self.key_points is not None:
-            return self.key_points(observation.robot.q)
-        if observation.robot.key_points is None:
-            raise RuntimeError("the backend gives no key points and no kinematics was supplied")
-        return observation.robot.key_points
+    @property
+    def unsafe(self) -> bool:
+        """The latest verdict."""
+        return self.monitor.unsafe
 
     def update(self) -> Status:
         """Decide safe or unsafe for this tick and publish the report."""
-        observation: Observation = self.bb.observation
-        p = self.params
-        distance: float | None = None
-        pair: tuple[int, int] | None = None
-        if observation.human is None:
-            self._missing += 1
-            self._clear = 0
-            if self._missing >= p.perception_timeout_frames:
-                self.unsafe = True
-        else:
-            self._missing = 0
-            distance, pair = nearest_pair(self._robot_points(observation), observation.human.hand_points)
-            if distance < p.threshold_m:
-                self.unsafe = True
-                self._clear = 0
-            elif self.unsafe:
-                self._clear = self._clear + 1 if distance >= p.threshold_m + p.resume_margin_m else 0
-                if self._clear >= p.resume_frames:
-                    self.unsafe, self._clear = False, 0
-        self.bb.safety = SafetyReport(self.unsafe, distance, pair, self._missing)
-        return Status.FAILURE if self.unsafe else Status.SUCCESS
+        observation: Observation = self.bb.observation.get()
+        human = observation.human
+        robot = None
+        if human is not None:
+            robot = robot_points(observation, self.key_points)
+        report = self.monitor.update(robot, None if human is None else human.hand_points)
+        self.bb.safety.set(report)
+        return Status.FAILURE if report.unsafe else Status.SUCCESS
 
 
-class SafetyGuard(py_trees.composites.Composite):  # type: ignore[misc]
+class SafetyGuard(py_trees.composites.Composite):
     """Parallel root: the supervisor every tick, the task tree only while safe.
 
     Args:
@@ -128,13 +167,15 @@ class SafetyGuard(py_trees.composites.Composite):  # type: ignore[misc]
         namespace: the tree's blackboard namespace.
     """
 
-    def __init__(self, supervisor: SafetySupervisor, task: py_trees.behaviour.Behaviour, label: str, namespace: str) -> None:
+    def __init__(
+        self, supervisor: SafetySupervisor, task: py_trees.behaviour.Behaviour, label: str, namespace: str
+    ) -> None:
         super().__init__(label, children=[supervisor, task])
         self.supervisor = supervisor
         self.task = task
         self.paused = False
         self._hold: np.ndarray | None = None
-        self.bb = blackboard.client(
+        self.bb = blackboard.Ports(
             label, namespace, read=(blackboard.OBSERVATION,), write=(blackboard.COMMAND,)
         )
 
@@ -145,9 +186,9 @@ class SafetyGuard(py_trees.composites.Composite):  # type: ignore[misc]
         yield from self.supervisor.tick()
         if self.supervisor.unsafe:
             if not self.paused or self._hold is None:
-                self._hold = self.bb.observation.robot.q.copy()
+                self._hold = self.bb.observation.get().robot.q.copy()
             self.paused = True
-            self.bb.command = Command(self._hold, hold=True, source="safety")
+            self.bb.command.set(Command(self._hold, hold=True, source="safety"))
         else:
             self.paused = False
             yield from self.task.tick()

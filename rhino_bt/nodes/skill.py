@@ -64,7 +64,7 @@ class SkillLeaf(RhinoBehaviour):
         """For a reverse: the state its success restores (set by ReverseSkillInterrupt)."""
         self.run: SkillRun | None = None
         self._fresh = False
-        self.bb = blackboard.client(
+        self.bb = blackboard.Ports(
             self.name,
             namespace,
             read=(blackboard.PLANNER, blackboard.OBSERVATION, blackboard.INTENT),
@@ -79,8 +79,8 @@ class SkillLeaf(RhinoBehaviour):
 
     def initialise(self) -> None:
         """Record the run's start and reset the policy."""
-        planner: PlannerState = self.bb.planner
-        observation = self.bb.observation
+        planner: PlannerState = self.bb.planner.get()
+        observation = self.bb.observation.get()
         pose = observation.robot.q.copy()
         self.run = planner.start_run(self.skill.name, self._role(planner), pose)
         self._fresh = True
@@ -88,26 +88,26 @@ class SkillLeaf(RhinoBehaviour):
 
     def update(self) -> Status:
         """Advance the policy one tick and decide whether the skill has ended."""
-        planner: PlannerState = self.bb.planner
+        planner: PlannerState = self.bb.planner.get()
         run = self.run
         assert run is not None
         if self._fresh:
             self._fresh = False
         else:
             run.elapsed_s += planner.dt
-        observation = self.bb.observation
+        observation = self.bb.observation.get()
         try:
             out = self.policy.step(PolicyInput(observation, run.elapsed_s, planner.occupancy.as_dict()))
         except PolicyFailure as fault:
             self.feedback_message = str(fault)
-            self.bb.command = Command(observation.robot.q.copy(), hold=True, source=self.skill.name)
+            self.bb.command.set(Command(observation.robot.q.copy(), hold=True, source=self.skill.name))
             return self._end(planner, SkillResult.FAILED)
-        self.bb.command = Command(out.q, source=self.skill.name)
+        self.bb.command.set(Command(out.q, source=self.skill.name))
         kind = self.skill.kind
         if kind is SkillKind.IDLE:
             return Status.RUNNING
         if kind is SkillKind.MOTION:
-            reading = self.bb.intent
+            reading = self.bb.intent.get()
             owner = planner.owner
             mirrored = owner.intention if owner is not None else None
             if reading.candidate != mirrored and reading.count >= planner.scenario.planner.stable_frames:
@@ -137,5 +137,5 @@ class SkillLeaf(RhinoBehaviour):
         """Stopped from above while running: the run ends interrupted (or ended)."""
         if new_status == Status.INVALID and self.run is not None:
             result = SkillResult.INTERRUPTED if self.skill.is_manipulation else SkillResult.ENDED
-            self.bb.planner.end_run(self.run, result)
+            self.bb.planner.get().end_run(self.run, result)
             self.run = None

@@ -26,7 +26,7 @@ from rhino_bt.nodes.planner import PlannerState, Request
 _MAX_HANDOVERS = 4
 
 
-class IntentionSwitch(py_trees.composites.Composite):  # type: ignore[misc]
+class IntentionSwitch(py_trees.composites.Composite):
     """Dispatch to the branch of the intention case that owns the robot.
 
     Args:
@@ -47,7 +47,7 @@ class IntentionSwitch(py_trees.composites.Composite):  # type: ignore[misc]
         super().__init__(label, children=list(children))
         self._branches = dict(branches)
         self._idle = idle
-        self.bb = blackboard.client(label, namespace, read=(blackboard.PLANNER,))
+        self.bb = blackboard.Ports(label, namespace, read=(blackboard.PLANNER,))
 
     def branch_for(self, owner: Request | None) -> py_trees.behaviour.Behaviour:
         """The branch of an owner (idle for None)."""
@@ -59,7 +59,8 @@ class IntentionSwitch(py_trees.composites.Composite):  # type: ignore[misc]
         """Tick the owner's branch, following hand-overs within the tick."""
         if self.status != Status.RUNNING:
             self.initialise()
-        planner: PlannerState = self.bb.planner
+        planner: PlannerState = self.bb.planner.get()
+        child = self._idle
         for _ in range(_MAX_HANDOVERS):
             owner = planner.owner
             child = self.branch_for(owner)
@@ -70,5 +71,5 @@ class IntentionSwitch(py_trees.composites.Composite):  # type: ignore[misc]
             yield from child.tick()
             if child.status == Status.RUNNING or planner.owner == owner:
                 break
-        self.status = self.current_child.status
+        self.status = child.status
         yield self

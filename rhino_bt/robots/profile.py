@@ -56,7 +56,8 @@ class RobotProfile:
 
     def clamp(self, q: np.ndarray) -> np.ndarray:
         """``q`` clipped to the joint ranges."""
-        return np.clip(q, self.lower, self.upper)
+        clipped: np.ndarray = np.clip(q, self.lower, self.upper)
+        return clipped
 
     def arm_group(self, side: str) -> JointGroup:
         """The arm joints of ``left`` or ``right``."""

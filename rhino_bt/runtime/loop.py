@@ -62,7 +62,7 @@ class TickLoop:
         scenario = self.tree.scenario
         period = 1.0 / scenario.rate_hz
         debouncer = Debouncer(self.source.classes, scenario.planner.window)
-        ticks = int(round(seconds * scenario.rate_hz)) + 1
+        ticks = round(seconds * scenario.rate_hz) + 1
         tick_ms: list[float] = []
         overruns = paused = 0
         anchor, anchor_tick = 0.0, 0
@@ -107,7 +107,9 @@ class TickLoop:
             paused_ticks=paused,
         )
 
-    def record(self, k: int, t: float, work_ms: float, candidate: str, count: int, command: Command) -> dict[str, object]:
+    def record(
+        self, k: int, t: float, work_ms: float, candidate: str, count: int, command: Command
+    ) -> dict[str, object]:
         """The tick-log record of tick ``k`` (fields: see :mod:`rhino_bt.runtime.log`)."""
         planner = self.tree.planner
         scenario = self.tree.scenario

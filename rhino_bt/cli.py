@@ -1,0 +1,219 @@
+"""The ``rhino-bt`` command line: validate, render, tick, bench.
+
+Each sub-command's ``--help`` teaches by example. Bad input (an invalid scenario, a missing
+file) is reported as ``FILE:LINE:COL: error: message (hint)`` with exit status 2 and no
+traceback; a failed ``--check`` exits 1; internal errors keep their traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from rhino_bt.errors import RhinoError, ScenarioError
+
+DEMO_SCRIPT = Path(__file__).resolve().parent.parent / "scenarios" / "scripts" / "dining_demo.yaml"
+
+_TICK_EPILOG = """\
+examples:
+  rhino-bt tick scenarios/scripts/dining_demo.yaml --dry --check
+      play the dining demo with timed stand-in policies on a simulated clock, and check
+      its expect block (exit 1 when it does not hold)
+  rhino-bt tick scenarios/dining.yaml --dry --seconds 10
+      tick the bare scenario for 10 s with an idle human
+  rhino-bt tick scenarios/dining.yaml --dry --script my_timeline.yaml --log run.jsonl
+      play another timeline against the scenario and keep the JSON-lines tick log
+"""
+
+_VALIDATE_EPILOG = """\
+examples:
+  rhino-bt validate scenarios/dining.yaml
+  rhino-bt validate scenarios/*.yaml scenarios/scripts/*.yaml
+errors are printed as FILE:LINE:COL: error: message (hint); the exit status is 2 when any
+file is invalid (warnings alone do not fail).
+"""
+
+_RENDER_EPILOG = """\
+examples:
+  rhino-bt render scenarios/dining.yaml                 # trees/dining.dot
+  rhino-bt render scenarios/dining.yaml -o out --format svg
+  rhino-bt render scenarios/office.yaml --occupancy     # the occupancy graph instead
+  rhino-bt render --all                                 # regenerate everything in trees/
+SVG and PNG need Graphviz's `dot` (apt-get install graphviz).
+"""
+
+_BENCH_EPILOG = """\
+examples:
+  rhino-bt bench                 # dining tree vs the plain state machine, compile time
+  rhino-bt bench --json out.json # the same figures, saved
+"""
+
+
+def _add_validate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "validate",
+        help="check scenario and script files",
+        description="Check scenario and script files: every problem is reported at once.",
+        epilog=_VALIDATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("files", nargs="+", metavar="FILE", help="scenario or script YAML files")
+    p.set_defaults(handler=_cmd_validate)
+
+
+def _add_render(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "render",
+        help="draw a scenario's tree (or occupancy graph) as DOT, SVG or PNG",
+        description="Draw the compiled behaviour tree of a scenario, or its occupancy graph.",
+        epilog=_RENDER_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO", help="a scenario YAML file")
+    p.add_argument("-o", "--output", metavar="DIR", default="trees", help="output folder (default: trees)")
+    p.add_argument("--format", choices=("dot", "svg", "png"), default="dot", help="output format (default: dot)")
+    p.add_argument("--occupancy", action="store_true", help="draw the occupancy graph instead of the tree")
+    p.add_argument("--all", action="store_true", help="regenerate the trees and graphs of scenarios/ in trees/")
+    p.set_defaults(handler=_cmd_render)
+
+
+def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "tick",
+        help="run a scenario or script at 30 Hz",
+        description=(
+            "Run the compiled tree of a scenario (or the scenario of a script) against a backend. "
+            "--dry replaces every policy by a timed stand-in whose progress reaches 1.0 when "
+            "the skill's nominal_s has elapsed, on a simulated clock: deterministic, no models, "
+            "no physics."
+        ),
+        epilog=_TICK_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("target", nargs="?", metavar="SCENARIO|SCRIPT", help="a scenario or script file")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--dry", action="store_true", help="timed stand-in policies, kinematic stand-in robot")
+    mode.add_argument("--sim", action="store_true", help="the MuJoCo simulation (not available yet)")
+    mode.add_argument("--robot", choices=("h1",), help="the real robot (not available yet)")
+    p.add_argument("--script", metavar="FILE", help="an intention timeline to play against the scenario")
+    p.add_argument("--seconds", type=float, metavar="S", help="how long to run (default: the script's duration_s)")
+    p.add_argument("--log", metavar="FILE.jsonl", help="write the JSON-lines tick log here")
+    p.add_argument("--json", metavar="FILE", help="write the run summary as JSON here")
+    p.add_argument("--check", action="store_true", help="exit 1 when the script's expect block does not hold")
+    p.add_argument("--quiet", action="store_true", help="print only problems")
+    p.set_defaults(handler=_cmd_tick)
+
+
+def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="measure tick cost against the plain state machine, and compile time",
+        description=(
+            "Tick the dining tree on the demo script and the paper's Algorithm 1 as a plain state "
+            "machine on the same script; compare their outputs and print the tick costs side by "
+            "side with their ratio, and the compile time of dining.yaml."
+        ),
+        epilog=_BENCH_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--script", metavar="FILE", default=str(DEMO_SCRIPT), help="the script to drive both with")
+    p.add_argument("--repeat", type=int, default=3, help="how many runs of each (default: 3)")
+    p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    p.set_defaults(handler=_cmd_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``rhino-bt``."""
+    parser = argparse.ArgumentParser(
+        prog="rhino-bt",
+        description=(
+            "rhino-bt: RHINO's humanoid-human-object interaction as a declarative behaviour tree. "
+            "Write a scenario in YAML, validate it, render its tree, tick it."
+        ),
+        epilog="run 'rhino-bt COMMAND --help' for a command's options and examples",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    _add_validate(sub)
+    _add_render(sub)
+    _add_tick(sub)
+    _add_bench(sub)
+    return parser
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from rhino_bt.dsl import validate_command
+
+    return validate_command(list(args.files), sys.stdout, sys.stderr)
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from rhino_bt.render import render_command
+
+    status: int = render_command(args)
+    return status
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from rhino_bt.bench import bench_command
+
+    status: int = bench_command(args)
+    return status
+
+
+def _cmd_tick(args: argparse.Namespace) -> int:
+    from rhino_bt import dsl
+    from rhino_bt.runtime.session import run_dry, script_for
+    from rhino_bt.scenario import Script
+
+    if args.sim or args.robot:
+        backend = "--sim" if args.sim else "--robot h1"
+        print(f"rhino-bt tick: {backend} is not available in this version; use --dry", file=sys.stderr)
+        return 2
+    target = args.target or str(DEMO_SCRIPT)
+    loaded = dsl.load(target)
+    if args.script:
+        script = dsl.load_script(args.script)
+    elif isinstance(loaded, Script):
+        script = loaded
+    else:
+        script = script_for(loaded, args.seconds or 30.0)
+    summary = run_dry(script, seconds=args.seconds, log_path=args.log)
+    if not args.quiet:
+        print(summary.format())
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
+    if args.check:
+        if script.expect is None:
+            print(f"{script.source}: error: --check needs an expect block in the script", file=sys.stderr)
+            return 2
+        problems = summary.check(script.expect)
+        for problem in problems:
+            print(f"{script.source}: check failed: {problem}", file=sys.stderr)
+        if problems:
+            return 1
+        if not args.quiet:
+            print("check: ok")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``rhino-bt`` with ``argv`` (the process arguments when None); returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status: int = args.handler(args)
+    except ScenarioError as error:
+        for diagnostic in error.diagnostics:
+            print(diagnostic, file=sys.stderr)
+        return error.exit_code
+    except RhinoError as error:
+        print(f"rhino-bt: error: {error}", file=sys.stderr)
+        return error.exit_code
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
