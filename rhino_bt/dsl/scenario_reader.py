@@ -1,0 +1,735 @@
+"""Building a :class:`~rhino_bt.scenario.Scenario` from YAML nodes, checking as it goes.
+
+Reading order does not follow the file: hands and state are read first (every condition is
+checked against them), then skills, then intentions (which name skills). Every problem is
+reported and reading goes on with the field's default, so one run finds them all. The
+cross-skill checks (reverse pairs, reachability) live in :mod:`rhino_bt.dsl.checks`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from rhino_bt.dsl.nodes import VALUE_RE, Entry, Reader, describe, is_null, plain_value
+from rhino_bt.errors import Mark, did_you_mean
+from rhino_bt.scenario import (
+    ANY,
+    EMPTY,
+    HANDS,
+    IDLE,
+    UNCHANGED,
+    Arm,
+    Intention,
+    IntentionCase,
+    OnInterrupt,
+    PlannerParams,
+    PolicySpec,
+    SafetyParams,
+    Scenario,
+    Skill,
+    SkillKind,
+    SuccessSpec,
+    frozen_map,
+)
+
+SCENARIO_KEYS = (
+    "scenario", "title", "robot", "world", "rate_hz", "hands", "state", "initial",
+    "planner", "safety", "skills", "intentions",
+)  # fmt: skip
+SKILL_KEYS = (
+    "kind", "arm", "start", "end", "requires", "effects", "reverse", "on_interrupt",
+    "resolvable", "timeout_s", "success", "nominal_s", "policy",
+)  # fmt: skip
+CASE_KEYS = ("when", "skill", "cancel")
+POLICY_TYPES = ("act", "diffusion", "scripted", "replay", "idle", "timed")
+KINDS = tuple(k.value for k in SkillKind)
+ARMS = tuple(a.value for a in Arm)
+ON_INTERRUPT = tuple(o.value for o in OnInterrupt)
+PLANNER_KEYS = ("window", "stable_frames", "interrupt_frames", "cancel_frames", "cooldown_frames")
+SAFETY_KEYS = ("threshold_m", "resume_margin_m", "resume_frames", "perception_timeout_frames")
+
+
+def idle_skill() -> Skill:
+    """The idle skill that every scenario has unless it declares its own."""
+    return Skill(
+        name=IDLE,
+        kind=SkillKind.IDLE,
+        arm=Arm.NONE,
+        policy=PolicySpec(type="idle"),
+        timeout_s=None,
+        resolvable=False,
+    )
+
+
+def idle_intention() -> Intention:
+    """The idle intention that every scenario has unless it declares its own."""
+    return Intention(IDLE, (IntentionCase(skill=IDLE),))
+
+
+@dataclass
+class Domains:
+    """What each variable may hold: hands (objects, ``empty`` implied) and state values."""
+
+    hands: dict[str, tuple[str, ...]] = field(default_factory=lambda: {h: () for h in HANDS})
+    state: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def domain(self, variable: str) -> tuple[str, ...]:
+        """The values of a variable (``empty`` first for a hand)."""
+        if variable in self.hands:
+            return (EMPTY, *self.hands[variable])
+        return self.state[variable]
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        """Hands, then state variables."""
+        return (*self.hands, *self.state)
+
+
+@dataclass
+class ReadSkill:
+    """A skill as read, with what is needed to check it against the others."""
+
+    skill: Skill
+    conditions_ok: bool
+    """False when start, end, requires or effects had an error (skip the reverse check)."""
+
+
+# --------------------------------------------------------------------------- conditions
+
+
+def read_assignment(
+    r: Reader,
+    node: Node,
+    what: str,
+    domains: Domains,
+    variables: tuple[str, ...],
+    *,
+    wildcard: str | None,
+    list_form: bool,
+    misplaced: Callable[[str], str] | None = None,
+) -> tuple[dict[str, str], bool]:
+    """Read a condition or a transition in map form (or ``[left, right]`` list form).
+
+    Args:
+        r: the reader.
+        node: the value node.
+        what: the key's name, for messages (``start``).
+        domains: the declared values.
+        variables: the variables this key may name.
+        wildcard: ``any`` (no requirement) or ``-`` (unchanged); such entries are dropped.
+        list_form: whether ``[left, right]`` is accepted.
+        misplaced: a hint for a known variable that belongs to another key.
+
+    Returns:
+        The assignment without wildcard entries, and whether it was read without error.
+    """
+    before = r.error_count
+    pairs: list[tuple[str, Node, Node]] = []
+    if list_form and isinstance(node, SequenceNode):
+        if len(node.value) != len(HANDS):
+            r.error(
+                node,
+                f"{what} in list form needs exactly 2 values [left, right], found {len(node.value)}",
+                f"or write a map such as {{right: {EMPTY}}}",
+            )
+            return {}, False
+        pairs = [(hand, item, item) for hand, item in zip(HANDS, node.value, strict=True)]
+    elif list_form and not isinstance(node, MappingNode) and not is_null(node):
+        r.error(node, f"expected [left, right] or a map for {what}, found {describe(node)}")
+        return {}, False
+    else:
+        entries = r.mapping(node, what)
+        if entries is None:
+            return {}, False
+        for entry in entries.values():
+            if entry.key not in variables:
+                if entry.key in domains.variables and misplaced is not None:
+                    r.error(
+                        entry.key_node,
+                        f"'{entry.key}' cannot be set in {what}",
+                        misplaced(entry.key),
+                    )
+                else:
+                    r.error(
+                        entry.key_node,
+                        f"unknown variable '{entry.key}' in {what}",
+                        did_you_mean(entry.key, variables),
+                    )
+                continue
+            pairs.append((entry.key, entry.key_node, entry.value))
+    result: dict[str, str] = {}
+    for variable, _key_node, value_node in pairs:
+        value = r.scalar(value_node, f"{variable} in {what}")
+        if value is None:
+            continue
+        domain = domains.domain(variable)
+        other = UNCHANGED if wildcard == ANY else ANY
+        if value == wildcard:
+            continue
+        if value == other and value not in domain:
+            meaning = _WILDCARD_MEANING[other]
+            fix = (
+                f"write '{wildcard}' for {_WILDCARD_MEANING[wildcard]}"
+                if wildcard
+                else ("give a value: " + ", ".join(domain))
+            )
+            r.error(value_node, f"'{value}' ({meaning}) is not allowed in {what}", fix)
+            continue
+        if value not in domain:
+            hint = did_you_mean(value, domain)
+            if wildcard and not hint.startswith("did you mean"):
+                hint += f", or '{wildcard}'"
+            if variable in domains.hands:
+                r.error(value_node, f"the {variable} hand may not hold '{value}'", hint)
+            else:
+                r.error(value_node, f"'{value}' is not a value of '{variable}'", hint)
+            continue
+        result[variable] = value
+    return result, r.error_count == before
+
+
+_WILDCARD_MEANING = {ANY: "no requirement", UNCHANGED: "unchanged"}
+
+
+# --------------------------------------------------------------------------- top level
+
+
+def read_scenario(r: Reader, root: Node) -> Scenario | None:
+    """Build a scenario from the root node, reporting every problem to ``r``.
+
+    Returns:
+        The scenario (with defaults in place of broken values) or None when the root is not
+        a map or has no usable id. Callers must look at ``r``'s errors either way.
+    """
+    if not isinstance(root, MappingNode):
+        r.error(
+            root,
+            f"expected a map at the top of the scenario, found {describe(root)}",
+            "a scenario starts with 'scenario: NAME'",
+        )
+        return None
+    top = r.mapping(root, "the scenario")
+    if top is None:  # pragma: no cover - root is a map
+        return None
+    r.known_keys(top, SCENARIO_KEYS, "the scenario")
+
+    scenario_id = ""
+    if "scenario" not in top:
+        r.error(root, "missing key 'scenario' (the scenario's id)", "add e.g. 'scenario: dining'")
+    else:
+        node = top["scenario"].value
+        if isinstance(node, ScalarNode) and str(node.value).endswith((".yaml", ".yml")):
+            r.error(
+                node,
+                "this file is a script: its 'scenario' names a scenario file",
+                "a scenario's id is a name such as 'dining'; run scripts as scripts",
+            )
+            return None
+        text = r.name(node, "scenario id")
+        if text is not None:
+            scenario_id = text
+    title = _opt_string(r, top, "title", "")
+    robot = _opt_string(r, top, "robot", "h1")
+    world = _opt_string(r, top, "world", "")
+    rate_hz = 30.0
+    if "rate_hz" in top:
+        value = r.number(top["rate_hz"].value, "rate_hz", low=0.0, low_open=True, high=1000.0)
+        if value is not None:
+            rate_hz = value
+
+    domains = Domains()
+    if "hands" in top:
+        _read_hands(r, top["hands"].value, domains)
+    if "state" in top:
+        _read_state(r, top["state"].value, domains)
+    initial = _read_initial(r, top.get("initial"), domains)
+    planner = PlannerParams(**_read_params(r, top.get("planner"), "planner", PLANNER_KEYS))
+    safety = SafetyParams(**_read_params(r, top.get("safety"), "safety", SAFETY_KEYS))
+
+    read_skills: dict[str, ReadSkill] = {}
+    if "skills" in top:
+        read_skills = _read_skills(r, top["skills"].value, domains)
+    if IDLE not in read_skills:
+        read_skills[IDLE] = ReadSkill(idle_skill(), True)
+    skill_names = tuple(read_skills)
+    _check_reverse_names(r, read_skills)
+
+    intentions: dict[str, Intention] = {}
+    if "intentions" in top:
+        intentions = _read_intentions(r, top["intentions"].value, domains, skill_names)
+    if IDLE not in intentions:
+        intentions[IDLE] = idle_intention()
+
+    scenario = Scenario(
+        id=scenario_id,
+        title=title,
+        robot=robot,
+        world=world,
+        rate_hz=rate_hz,
+        hands=MappingProxyType(dict(domains.hands)),
+        state=MappingProxyType(dict(domains.state)),
+        initial=frozen_map(initial),
+        planner=planner,
+        safety=safety,
+        skills=MappingProxyType({n: rs.skill for n, rs in read_skills.items()}),
+        intentions=MappingProxyType(intentions),
+        source=r.file,
+        mark=r.mark(root),
+    )
+    from rhino_bt.dsl.checks import check_scenario  # local: checks imports this module
+
+    check_scenario(r, scenario, {n for n, rs in read_skills.items() if rs.conditions_ok})
+    return scenario
+
+
+def _opt_string(r: Reader, top: dict[str, Entry], key: str, default: str) -> str:
+    if key not in top:
+        return default
+    if is_null(top[key].value):
+        return default
+    text = r.string(top[key].value, key)
+    return default if text is None else text
+
+
+def _read_hands(r: Reader, node: Node, domains: Domains) -> None:
+    entries = r.mapping(node, "hands")
+    if entries is None:
+        return
+    for entry in entries.values():
+        if entry.key not in HANDS:
+            r.error(entry.key_node, f"unknown hand '{entry.key}'", did_you_mean(entry.key, HANDS))
+            continue
+        items = r.sequence(entry.value, f"hands.{entry.key}")
+        if items is None:
+            continue
+        objects: list[str] = []
+        for item in items:
+            obj = r.name(item, f"object of the {entry.key} hand")
+            if obj is None:
+                continue
+            if obj == EMPTY:
+                r.warn(item, f"'{EMPTY}' need not be listed", f"every hand may be {EMPTY}")
+                continue
+            if obj in (ANY,):
+                r.error(item, f"'{obj}' cannot be an object", "it means no requirement")
+                continue
+            if obj in objects:
+                r.error(item, f"object '{obj}' listed twice for the {entry.key} hand")
+                continue
+            objects.append(obj)
+        domains.hands[entry.key] = tuple(objects)
+
+
+def _read_state(r: Reader, node: Node, domains: Domains) -> None:
+    entries = r.mapping(node, "state")
+    if entries is None:
+        return
+    for entry in entries.values():
+        name = r.name(entry.key_node, "state variable")
+        if name is None:
+            continue
+        if name in HANDS:
+            r.error(
+                entry.key_node,
+                f"'{name}' is a hand, not a state variable",
+                "declare what hands hold under 'hands'",
+            )
+            continue
+        items = r.sequence(entry.value, f"state.{name}")
+        if items is None:
+            continue
+        values: list[str] = []
+        for item in items:
+            value = r.scalar(item, f"value of '{name}'")
+            if value is None:
+                continue
+            if not VALUE_RE.match(value):
+                r.error(
+                    item,
+                    f"invalid value '{value}' of '{name}'",
+                    "a value is letters, digits and '_'",
+                )
+                continue
+            if value == ANY:
+                r.error(item, f"'{ANY}' cannot be a state value", "it means no requirement")
+                continue
+            if value in values:
+                r.error(item, f"value '{value}' listed twice for '{name}'")
+                continue
+            values.append(value)
+        if not values:
+            r.error(
+                entry.value,
+                f"state variable '{name}' needs at least one value",
+                f"e.g. {name}: [on, off]",
+            )
+            continue
+        domains.state[name] = tuple(values)
+
+
+def _read_initial(r: Reader, entry: Entry | None, domains: Domains) -> dict[str, str]:
+    initial = {v: domains.domain(v)[0] for v in domains.variables}
+    if entry is None:
+        return initial
+    values, _ = read_assignment(r, entry.value, "initial", domains, domains.variables, wildcard=None, list_form=False)
+    initial.update(values)
+    return initial
+
+
+def _read_params(r: Reader, entry: Entry | None, what: str, keys: tuple[str, ...]) -> dict[str, Any]:
+    """The written keys of ``planner`` or ``safety`` (the dataclass fills in the rest)."""
+    if entry is None:
+        return {}
+    entries = r.mapping(entry.value, what)
+    if entries is None:
+        return {}
+    r.known_keys(entries, keys, what)
+    values: dict[str, Any] = {}
+    for key in keys:
+        if key not in entries:
+            continue
+        node = entries[key].value
+        label = f"{what}.{key}"
+        value: float | int | None
+        if key == "cooldown_frames":
+            value = r.integer(node, label, minimum=0)
+        elif key.endswith("_frames") or key == "window":
+            value = r.integer(node, label, minimum=1)
+        elif key == "threshold_m":
+            value = r.number(node, label, low=0.0, low_open=True)
+        else:  # resume_margin_m
+            value = r.number(node, label, low=0.0)
+        if value is not None:
+            values[key] = value
+    return values
+
+
+# --------------------------------------------------------------------------- skills
+
+
+def _read_skills(r: Reader, node: Node, domains: Domains) -> dict[str, ReadSkill]:
+    entries = r.mapping(node, "skills")
+    if entries is None:
+        return {}
+    skills: dict[str, ReadSkill] = {}
+    for entry in entries.values():
+        name = r.name(entry.key_node, "skill name")
+        if name is None:
+            continue
+        skills[name] = _read_skill(r, name, entry, domains)
+    return skills
+
+
+def _hands_only(kind: str) -> Callable[[str], str]:
+    return lambda v: f"'{v}' is a world-state variable: put it in {kind}"
+
+
+def _state_only(kind: str) -> Callable[[str], str]:
+    return lambda v: f"'{v}' is a hand: put it in {kind}"
+
+
+def _read_skill(r: Reader, name: str, entry: Entry, domains: Domains) -> ReadSkill:
+    mark = r.mark(entry.key_node)
+    what = f"skill '{name}'"
+    fields = r.mapping(entry.value, what)
+    if fields is None:
+        return ReadSkill(Skill(name=name, mark=mark), False)
+    r.known_keys(fields, SKILL_KEYS, what)
+    marks = {key: r.mark(e.value) for key, e in fields.items() if key in SKILL_KEYS}
+
+    kind = SkillKind.MANIPULATION
+    if "kind" in fields:
+        text = r.choice(fields["kind"].value, f"kind of {what}", KINDS)
+        if text is not None:
+            kind = SkillKind(text)
+    arm = Arm.NONE if kind is SkillKind.IDLE else Arm.RIGHT
+    if "arm" in fields:
+        text = r.choice(fields["arm"].value, f"arm of {what}", ARMS)
+        if text is not None:
+            arm = Arm(text)
+
+    ok = True
+    hands = tuple(domains.hands)
+    state = tuple(domains.state)
+    start: dict[str, str] = {}
+    end: dict[str, str] = {}
+    requires: dict[str, str] = {}
+    effects: dict[str, str] = {}
+    if "start" in fields:
+        start, good = read_assignment(
+            r,
+            fields["start"].value,
+            f"start of {what}",
+            domains,
+            hands,
+            wildcard=ANY,
+            list_form=True,
+            misplaced=_hands_only("requires"),
+        )
+        ok = ok and good
+    if "end" in fields:
+        end, good = read_assignment(
+            r,
+            fields["end"].value,
+            f"end of {what}",
+            domains,
+            hands,
+            wildcard=UNCHANGED,
+            list_form=True,
+            misplaced=_hands_only("effects"),
+        )
+        ok = ok and good
+    if "requires" in fields:
+        requires, good = read_assignment(
+            r,
+            fields["requires"].value,
+            f"requires of {what}",
+            domains,
+            state,
+            wildcard=ANY,
+            list_form=False,
+            misplaced=_state_only("start"),
+        )
+        ok = ok and good
+    if "effects" in fields:
+        effects, good = read_assignment(
+            r,
+            fields["effects"].value,
+            f"effects of {what}",
+            domains,
+            state,
+            wildcard=UNCHANGED,
+            list_form=False,
+            misplaced=_state_only("end"),
+        )
+        ok = ok and good
+
+    reverse: str | None = None
+    if "reverse" in fields and not is_null(fields["reverse"].value):
+        reverse = r.name(fields["reverse"].value, f"reverse of {what}")
+    on_interrupt = OnInterrupt.REVERSE if reverse is not None else OnInterrupt.RETURN_TO_START
+    if "on_interrupt" in fields:
+        text = r.choice(fields["on_interrupt"].value, f"on_interrupt of {what}", ON_INTERRUPT)
+        if text is not None:
+            on_interrupt = OnInterrupt(text)
+            written = "reverse" in fields and not is_null(fields["reverse"].value)
+            if on_interrupt is OnInterrupt.REVERSE and not written:
+                r.error(
+                    fields["on_interrupt"].value,
+                    f"on_interrupt: reverse but {what} has no reverse",
+                    "add 'reverse: SKILL' or choose return_to_start, finish or none",
+                )
+
+    resolvable = kind is not SkillKind.IDLE
+    if "resolvable" in fields:
+        flag = r.boolean(fields["resolvable"].value, f"resolvable of {what}")
+        if flag is not None:
+            resolvable = flag
+
+    timeout_s: float | None = 15.0 if kind is SkillKind.MANIPULATION else None
+    if "timeout_s" in fields:
+        node = fields["timeout_s"].value
+        timeout_s = None if is_null(node) else r.number(node, f"timeout_s of {what}", low=0.0, low_open=True)
+        if timeout_s is None and not is_null(node):
+            timeout_s = 15.0 if kind is SkillKind.MANIPULATION else None
+
+    success = SuccessSpec()
+    if "success" in fields:
+        success = _read_success(r, fields["success"].value, what)
+
+    nominal_s = 5.0
+    if "nominal_s" in fields:
+        value = r.number(fields["nominal_s"].value, f"nominal_s of {what}", low=0.0, low_open=True)
+        if value is not None:
+            nominal_s = value
+
+    policy = PolicySpec(type="idle" if kind is SkillKind.IDLE else "scripted", mark=mark)
+    if "policy" in fields:
+        policy, checkpoint_mark = _read_policy(r, fields["policy"].value, what)
+        if checkpoint_mark is not None:
+            marks["policy.checkpoint"] = checkpoint_mark
+
+    skill = Skill(
+        name=name,
+        kind=kind,
+        arm=arm,
+        start=frozen_map(start),
+        end=frozen_map(end),
+        requires=frozen_map(requires),
+        effects=frozen_map(effects),
+        reverse=reverse,
+        on_interrupt=on_interrupt,
+        resolvable=resolvable,
+        timeout_s=timeout_s,
+        success=success,
+        nominal_s=nominal_s,
+        policy=policy,
+        mark=mark,
+        marks=MappingProxyType(marks),
+    )
+    return ReadSkill(skill, ok)
+
+
+def _read_success(r: Reader, node: Node, what: str) -> SuccessSpec:
+    entries = r.mapping(node, f"success of {what}")
+    if entries is None:
+        return SuccessSpec()
+    r.known_keys(entries, ("threshold", "warmup_s"), f"success of {what}")
+    default = SuccessSpec()
+    threshold = default.threshold
+    warmup_s = default.warmup_s
+    if "threshold" in entries:
+        value = r.number(
+            entries["threshold"].value,
+            f"success.threshold of {what}",
+            low=0.0,
+            low_open=True,
+            high=1.0,
+        )
+        threshold = threshold if value is None else value
+    if "warmup_s" in entries:
+        value = r.number(entries["warmup_s"].value, f"success.warmup_s of {what}", low=0.0)
+        warmup_s = warmup_s if value is None else value
+    return SuccessSpec(threshold=threshold, warmup_s=warmup_s)
+
+
+def _read_policy(r: Reader, node: Node, what: str) -> tuple[PolicySpec, Mark | None]:
+    mark = r.mark(node)
+    if isinstance(node, ScalarNode) and not is_null(node):
+        text = r.choice(node, f"policy type of {what}", POLICY_TYPES)
+        return PolicySpec(type=text or "scripted", mark=mark), None
+    entries = r.mapping(node, f"policy of {what}")
+    if entries is None:
+        return PolicySpec(mark=mark), None
+    policy_type = "scripted"
+    if "type" in entries:
+        text = r.choice(entries["type"].value, f"policy type of {what}", POLICY_TYPES)
+        if text is not None:
+            policy_type = text
+    checkpoint: str | None = None
+    checkpoint_mark: Mark | None = None
+    if "checkpoint" in entries and not is_null(entries["checkpoint"].value):
+        checkpoint = r.string(entries["checkpoint"].value, f"policy checkpoint of {what}")
+        checkpoint_mark = r.mark(entries["checkpoint"].value)
+    params: Mapping[str, object] = MappingProxyType(
+        {k: plain_value(e.value) for k, e in entries.items() if k not in ("type", "checkpoint")}
+    )
+    return PolicySpec(type=policy_type, checkpoint=checkpoint, params=params, mark=mark), (checkpoint_mark)
+
+
+def _check_reverse_names(r: Reader, skills: dict[str, ReadSkill]) -> None:
+    for rs in skills.values():
+        skill = rs.skill
+        if skill.reverse is None:
+            continue
+        where = skill.marks.get("reverse", skill.mark)
+        if skill.reverse not in skills:
+            r.error(
+                where,
+                f"unknown skill '{skill.reverse}' as reverse of '{skill.name}'",
+                did_you_mean(skill.reverse, skills),
+            )
+            continue
+        target = skills[skill.reverse].skill
+        if not skill.is_manipulation:
+            r.error(
+                where,
+                f"'{skill.name}' is a {skill.kind.value} skill and cannot have a reverse",
+                "only manipulation skills are interrupted and reversed",
+            )
+        elif not target.is_manipulation:
+            r.error(
+                where,
+                f"reverse '{target.name}' of '{skill.name}' is a {target.kind.value} skill",
+                "a reverse must be a manipulation skill",
+            )
+
+
+# --------------------------------------------------------------------------- intentions
+
+
+def _read_intentions(r: Reader, node: Node, domains: Domains, skills: tuple[str, ...]) -> dict[str, Intention]:
+    entries = r.mapping(node, "intentions")
+    if entries is None:
+        return {}
+    intentions: dict[str, Intention] = {}
+    for entry in entries.values():
+        name = r.name(entry.key_node, "intention name")
+        if name is None:
+            continue
+        cases = _read_cases(r, name, entry.value, domains, skills)
+        if cases:
+            intentions[name] = Intention(name, tuple(cases), mark=r.mark(entry.key_node))
+    return intentions
+
+
+def _read_cases(r: Reader, name: str, node: Node, domains: Domains, skills: tuple[str, ...]) -> list[IntentionCase]:
+    what = f"intention '{name}'"
+    if isinstance(node, SequenceNode):
+        if not node.value:
+            r.error(node, f"{what} has no cases", "write {skill: NAME} or a list of cases")
+            return []
+        cases = [_read_case(r, f"case {i + 1} of {what}", item, domains, skills) for i, item in enumerate(node.value)]
+        return [c for c in cases if c is not None]
+    if isinstance(node, ScalarNode) and not is_null(node):
+        r.error(
+            node,
+            f"expected a map or a list of cases for {what}, found {describe(node)}",
+            f"write {{skill: {node.value}}}",
+        )
+        return []
+    case = _read_case(r, what, node, domains, skills)
+    return [] if case is None else [case]
+
+
+def _read_case(r: Reader, what: str, node: Node, domains: Domains, skills: tuple[str, ...]) -> IntentionCase | None:
+    mark = r.mark(node)
+    if is_null(node):
+        r.error(node, f"{what} has no skill", "write {skill: NAME} or {cancel: true}")
+        return None
+    entries = r.mapping(node, what)
+    if entries is None:
+        return None
+    r.known_keys(entries, CASE_KEYS, what)
+    misspelt = any(key not in CASE_KEYS for key in entries)
+    when: dict[str, str] = {}
+    if "when" in entries:
+        when, _ = read_assignment(
+            r,
+            entries["when"].value,
+            f"when of {what}",
+            domains,
+            domains.variables,
+            wildcard=ANY,
+            list_form=True,
+        )
+    cancel_flag: bool | None = None
+    if "cancel" in entries:
+        cancel_flag = r.boolean(entries["cancel"].value, f"cancel of {what}")
+    cancel = bool(cancel_flag)
+    skill: str | None = None
+    if "skill" in entries:
+        value = entries["skill"].value
+        skill = r.name(value, f"skill of {what}")
+        if skill is not None and skill not in skills:
+            r.error(value, f"unknown skill '{skill}' in {what}", did_you_mean(skill, skills))
+        if cancel:
+            r.error(
+                value,
+                f"{what} has both a skill and cancel: true",
+                "a cancel intention runs no skill",
+            )
+    elif "cancel" not in entries and not misspelt:
+        r.error(node, f"{what} has no skill", "add 'skill: NAME' or 'cancel: true'")
+    elif cancel_flag is False:
+        r.error(
+            entries["cancel"].value,
+            f"{what} has no skill (cancel is false)",
+            "add 'skill: NAME' or write 'cancel: true'",
+        )
+    return IntentionCase(when=frozen_map(when), skill=skill, cancel=cancel, mark=mark)

@@ -1,0 +1,268 @@
+"""Building a :class:`~rhino_bt.scenario.Script` (an intention timeline) from YAML nodes."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from types import MappingProxyType
+
+from yaml.nodes import MappingNode, Node
+
+from rhino_bt.dsl.nodes import Entry, Reader, describe
+from rhino_bt.dsl.scenario_reader import Domains, read_assignment
+from rhino_bt.errors import Diagnostic, did_you_mean
+from rhino_bt.scenario import (
+    Expectation,
+    HandNearEvent,
+    IntentionEvent,
+    OutcomeEvent,
+    PeopleSpec,
+    PerceptionLostEvent,
+    Scenario,
+    Script,
+    SkillResult,
+    TimelineEvent,
+)
+
+SCRIPT_KEYS = ("scenario", "duration_s", "people", "timeline", "expect")
+EVENT_KINDS = ("intention", "hand_near_s", "perception_lost_s", "outcome")
+EVENT_KEYS = ("t", *EVENT_KINDS, "hold_s")
+EXPECT_KEYS = ("skills", "results", "final", "refused")
+OUTCOME_RESULTS = ("success", "timeout", "failed")
+EXPECT_RESULTS = tuple(r.value for r in SkillResult)
+
+OpenScenario = Callable[[Path, str], tuple[Scenario | None, list[Diagnostic]]]
+"""Loads a scenario file: (path to open, name to show) -> (scenario or None, diagnostics)."""
+
+
+def scenario_path(base_dir: Path, written: str) -> tuple[Path, str]:
+    """Where a script's ``scenario:`` points: the path to open and the name to show."""
+    joined = os.path.normpath(os.path.join(str(base_dir), written))
+    return Path(joined), joined
+
+
+def read_script(
+    r: Reader, root: Node, base_dir: Path, open_scenario: OpenScenario
+) -> tuple[Script | None, list[Diagnostic]]:
+    """Build a script, loading its scenario relative to ``base_dir``.
+
+    Returns:
+        The script (None when it or its scenario is unusable) and the scenario file's own
+        diagnostics (the script's go to ``r``).
+    """
+    if not isinstance(root, MappingNode):
+        r.error(
+            root,
+            f"expected a map at the top of the script, found {describe(root)}",
+            "a script starts with 'scenario: PATH.yaml'",
+        )
+        return None, []
+    top = r.mapping(root, "the script")
+    if top is None:  # pragma: no cover - root is a map
+        return None, []
+    r.known_keys(top, SCRIPT_KEYS, "the script")
+
+    scenario: Scenario | None = None
+    scenario_diags: list[Diagnostic] = []
+    if "scenario" not in top:
+        r.error(
+            root,
+            "missing key 'scenario' (the scenario file, relative to this script)",
+            "add e.g. 'scenario: ../dining.yaml'",
+        )
+    else:
+        node = top["scenario"].value
+        written = r.string(node, "scenario")
+        if written is not None:
+            path, shown = scenario_path(base_dir, written)
+            if not path.is_file():
+                what = "is a directory" if path.is_dir() else "no such scenario file"
+                r.error(
+                    node,
+                    f"{what}: '{written}' ({shown})",
+                    "the path is relative to the script's folder",
+                )
+            else:
+                scenario, scenario_diags = open_scenario(path, shown)
+
+    duration_s: float | None = None
+    if "duration_s" not in top:
+        r.error(root, "missing key 'duration_s' (how long the run lasts)", "add e.g. 'duration_s: 40'")
+    else:
+        duration_s = r.number(top["duration_s"].value, "duration_s", low=0.0, low_open=True)
+
+    people = PeopleSpec()
+    if "people" in top:
+        people = _read_people(r, top["people"])
+
+    timeline: list[TimelineEvent] = []
+    if "timeline" in top:
+        items = r.sequence(top["timeline"].value, "timeline")
+        for item in items or []:
+            event = _read_event(r, item, duration_s, scenario)
+            if event is not None:
+                timeline.append(event)
+    timeline.sort(key=lambda e: e.t)
+
+    expect: Expectation | None = None
+    if "expect" in top:
+        expect = _read_expect(r, top["expect"].value, scenario)
+
+    if scenario is None or duration_s is None:
+        return None, scenario_diags
+    script = Script(
+        scenario=scenario,
+        duration_s=duration_s,
+        timeline=tuple(timeline),
+        expect=expect,
+        people=people,
+        source=r.file,
+        mark=r.mark(root),
+    )
+    return script, scenario_diags
+
+
+def _read_people(r: Reader, entry: Entry) -> PeopleSpec:
+    entries = r.mapping(entry.value, "people")
+    if entries is None:
+        return PeopleSpec()
+    r.known_keys(entries, ("seed",), "people")
+    if "seed" in entries:
+        seed = r.integer(entries["seed"].value, "people.seed", minimum=0)
+        if seed is not None:
+            return PeopleSpec(seed=seed)
+    return PeopleSpec()
+
+
+def _check_name(r: Reader, node: Node, what: str, kind: str, names: tuple[str, ...] | None) -> str | None:
+    name = r.name(node, what)
+    if name is not None and names is not None and name not in names:
+        r.error(node, f"unknown {kind} '{name}'", did_you_mean(name, names))
+        return None
+    return name
+
+
+def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scenario | None) -> TimelineEvent | None:
+    entries = r.mapping(node, "a timeline event")
+    if entries is None:
+        return None
+    mark = r.mark(node)
+    r.known_keys(entries, EVENT_KEYS, "a timeline event")
+    t: float | None = None
+    if "t" not in entries:
+        r.error(node, "timeline event without 't' (its time in seconds)")
+    else:
+        t = r.number(entries["t"].value, "t", low=0.0)
+        if t is not None and duration_s is not None and t > duration_s:
+            r.error(
+                entries["t"].value,
+                f"t = {t:g} is after the end of the run",
+                f"duration_s is {duration_s:g}",
+            )
+            t = None
+    kinds = [k for k in entries if k in EVENT_KINDS]
+    if not kinds:
+        r.error(node, "timeline event says nothing happens", "give one of: " + ", ".join(EVENT_KINDS))
+        return None
+    for extra in kinds[1:]:
+        r.error(
+            entries[extra].key_node,
+            f"timeline event has both '{kinds[0]}' and '{extra}'",
+            "write one event per line",
+        )
+    kind = kinds[0]
+    if "hold_s" in entries and kind != "intention":
+        r.error(entries["hold_s"].key_node, "hold_s belongs to intention events only")
+    skills = tuple(scenario.skills) if scenario is not None else None
+    intentions = tuple(scenario.intentions) if scenario is not None else None
+    value = entries[kind].value
+    event: TimelineEvent | None = None
+    if kind == "intention":
+        name = _check_name(r, value, "intention", "intention", intentions)
+        hold_s: float | None = 1.0
+        if "hold_s" in entries:
+            hold_s = r.number(entries["hold_s"].value, "hold_s", low=0.0, low_open=True)
+        if name is not None and hold_s is not None and t is not None:
+            event = IntentionEvent(t=t, intention=name, hold_s=hold_s, mark=mark)
+    elif kind in ("hand_near_s", "perception_lost_s"):
+        seconds = r.number(value, kind, low=0.0, low_open=True)
+        if seconds is not None and t is not None:
+            cls = HandNearEvent if kind == "hand_near_s" else PerceptionLostEvent
+            event = cls(t=t, duration_s=seconds, mark=mark)
+    else:
+        fields = r.mapping(value, "outcome")
+        if fields is None:
+            return None
+        r.known_keys(fields, ("skill", "result"), "outcome")
+        skill: str | None = None
+        result: str | None = None
+        if "skill" not in fields:
+            r.error(value, "outcome without 'skill'")
+        else:
+            skill = _check_name(r, fields["skill"].value, "skill", "skill", skills)
+        if "result" not in fields:
+            r.error(value, "outcome without 'result'", "one of: " + ", ".join(OUTCOME_RESULTS))
+        else:
+            result = r.choice(fields["result"].value, "outcome result", OUTCOME_RESULTS)
+        if skill is not None and result is not None and t is not None:
+            event = OutcomeEvent(t=t, skill=skill, result=SkillResult(result), mark=mark)
+    return event
+
+
+def _names(r: Reader, node: Node, what: str, kind: str, names: tuple[str, ...] | None) -> tuple[str, ...] | None:
+    items = r.sequence(node, what)
+    if items is None:
+        return None
+    found = [_check_name(r, item, kind, kind, names) for item in items]
+    return tuple(n for n in found if n is not None)
+
+
+def _read_expect(r: Reader, node: Node, scenario: Scenario | None) -> Expectation | None:
+    entries = r.mapping(node, "expect")
+    if entries is None:
+        return None
+    r.known_keys(entries, EXPECT_KEYS, "expect")
+    skills = tuple(scenario.skills) if scenario is not None else None
+    intentions = tuple(scenario.intentions) if scenario is not None else None
+    started: tuple[str, ...] | None = None
+    if "skills" in entries:
+        started = _names(r, entries["skills"].value, "expect.skills", "skill", skills)
+    results: dict[str, SkillResult] | None = None
+    if "results" in entries:
+        fields = r.mapping(entries["results"].value, "expect.results")
+        if fields is not None:
+            results = {}
+            for entry in fields.values():
+                if skills is not None and entry.key not in skills:
+                    r.error(
+                        entry.key_node,
+                        f"unknown skill '{entry.key}' in expect.results",
+                        did_you_mean(entry.key, skills),
+                    )
+                    continue
+                result = r.choice(entry.value, f"result of '{entry.key}'", EXPECT_RESULTS)
+                if result is not None:
+                    results[entry.key] = SkillResult(result)
+    final: dict[str, str] | None = None
+    if "final" in entries and scenario is not None:
+        domains = Domains(dict(scenario.hands), dict(scenario.state))
+        final, _ = read_assignment(
+            r,
+            entries["final"].value,
+            "expect.final",
+            domains,
+            domains.variables,
+            wildcard=None,
+            list_form=False,
+        )
+    refused: tuple[str, ...] | None = None
+    if "refused" in entries:
+        refused = _names(r, entries["refused"].value, "expect.refused", "intention", intentions)
+    return Expectation(
+        skills=started,
+        results=None if results is None else MappingProxyType(results),
+        final=None if final is None else MappingProxyType(final),
+        refused=refused,
+        mark=r.mark(node),
+    )

@@ -1,0 +1,216 @@
+"""Shared helpers for the runtime-rule tests: write a small scenario and script, run it dry.
+
+The timing model the tests derive their expectations from (DESIGN §4, 30 Hz):
+
+- tick ``k`` is at ``t = k / 30``; a script intention is shown during ``[t, t + hold_s)``;
+- the debouncer averages ``window`` (5) ticks, so a gesture whose first tick is ``g`` becomes
+  the candidate on tick ``g + 2`` (3 of 5 frames) with count 1, and reaches count ``n`` on
+  tick ``g + 2 + n - 1``;
+- the skill starts on the accepting tick; its elapsed time grows by ``dt`` on every tick after
+  its start tick (not while paused); the dry stand-in succeeds on the first tick where
+  ``elapsed >= warmup_s`` and ``elapsed / nominal_s > threshold``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from textwrap import dedent
+from typing import Any
+from unittest import mock
+
+import numpy as np
+import pytest
+
+from rhino_bt.backends.base import Command
+from rhino_bt.backends.dry import DryBackend
+from rhino_bt.dsl import parse_scenario, parse_script
+from rhino_bt.nodes.planner import SkillRun
+from rhino_bt.runtime.log import read_log
+from rhino_bt.runtime.session import run_dry
+from rhino_bt.runtime.summary import RunSummary
+from rhino_bt.scenario import Scenario, Script
+
+RATE = 30
+WINDOW = 5
+LEAD = 2
+"""Ticks from a gesture's first tick to its first tick as the candidate (3 of 5 frames)."""
+
+Record = dict[str, Any]
+
+
+def tick_of(t: float) -> int:
+    """The first tick at or after time ``t`` (30 Hz)."""
+    return math.ceil(round(t * RATE, 6))
+
+
+def accept_tick(gesture_t: float, threshold: int) -> int:
+    """The tick on which a gesture starting at ``gesture_t`` reaches count ``threshold``.
+
+    gesture at tick g, candidate (count 1) from tick g + 2, count ``threshold`` at
+    g + 2 + threshold - 1.
+    """
+    return tick_of(gesture_t) + LEAD + threshold - 1
+
+
+def success_ticks(nominal_s: float, threshold: float = 0.85, warmup_s: float = 2.0) -> int:
+    """Ticks after the start tick until the dry stand-in succeeds.
+
+    The first n with n/30 >= warmup_s and (n/30)/nominal_s > threshold.
+    """
+    n = 0
+    while not (n / RATE >= warmup_s - 1e-9 and (n / RATE) / nominal_s > threshold + 1e-9):
+        n += 1
+    return n
+
+
+def timeout_ticks(timeout_s: float) -> int:
+    """Ticks after the start tick until ``timeout_s`` has elapsed."""
+    return tick_of(timeout_s)
+
+
+class RecordingBackend(DryBackend):
+    """The dry backend, keeping every command written and every pose read (one per tick)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.commands: list[Command] = []
+        self.measured: list[np.ndarray] = []
+        RecordingBackend.last = self
+
+    last: RecordingBackend | None = None
+
+    def read(self, t: float) -> Any:
+        observation = super().read(t)
+        self.measured.append(observation.robot.q.copy())
+        return observation
+
+    def write(self, command: Command) -> None:
+        self.commands.append(Command(np.array(command.q, dtype=float), hold=command.hold, source=command.source))
+        super().write(command)
+
+
+@dataclass
+class DryRun:
+    """A finished dry run: the script, its summary, the tick log, the commands and poses.
+
+    ``commands[k]`` is the command written on tick ``k``; ``measured[k]`` the pose read then.
+    """
+
+    script: Script
+    summary: RunSummary
+    log: list[Record]
+    path: Path
+    commands: list[Command]
+    measured: list[np.ndarray]
+
+    @property
+    def runs(self) -> list[SkillRun]:
+        """Every run except idle's."""
+        return [r for r in self.summary.runs if r.role.value != "idle"]
+
+    @property
+    def skills(self) -> list[str]:
+        """The skills started (as ``expect.skills`` lists them)."""
+        return self.summary.skills_started
+
+    def run_of(self, skill: str, nth: int = 0) -> SkillRun:
+        """The ``nth`` run of ``skill`` (idle excluded)."""
+        found = [r for r in self.runs if r.skill == skill]
+        assert len(found) > nth, f"no run {nth} of {skill}: runs {self.table()}"
+        return found[nth]
+
+    def table(self) -> list[tuple[str, str, int, int | None, str | None]]:
+        """(skill, role, start tick, end tick, result) of every non-idle run."""
+        return [
+            (r.skill, r.role.value, r.start_tick, r.end_tick, None if r.result is None else r.result.value)
+            for r in self.runs
+        ]
+
+    def accepted(self) -> list[tuple[int, str]]:
+        """(tick, intention) of every acceptance in the log."""
+        return [(rec["tick"], rec["accepted"]) for rec in self.log if rec["accepted"] is not None]
+
+    def at(self, tick: int) -> Record:
+        """The log record of one tick."""
+        rec = self.log[tick]
+        assert rec["tick"] == tick
+        return rec
+
+
+@dataclass
+class Harness:
+    """Writes scenarios and scripts under a temporary folder and runs them dry."""
+
+    root: Path
+    _n: int = field(default=0)
+
+    def scenario_text(self, text: str) -> Path:
+        """Write a scenario file; returns its path."""
+        self._n += 1
+        path = self.root / f"scenario_{self._n}.yaml"
+        path.write_text(dedent(text), encoding="utf-8")
+        return path
+
+    def script(self, scenario: str, timeline: str, *, duration_s: float, extra: str = "") -> Script:
+        """Parse a script over ``scenario`` (YAML text) with the given timeline (YAML list)."""
+        path = self.scenario_text(scenario)
+        text = (
+            f"scenario: {path.name}\nduration_s: {duration_s}\ntimeline:\n"
+            + dedent(timeline)
+            + dedent(extra)
+        )
+        return parse_script(text, str(self.root / f"script_{self._n}.yaml"), self.root)
+
+    def run(self, scenario: str, timeline: str, *, duration_s: float, extra: str = "") -> DryRun:
+        """Parse and run dry, with the tick log."""
+        script = self.script(scenario, timeline, duration_s=duration_s, extra=extra)
+        log_path = self.root / f"log_{self._n}.jsonl"
+        RecordingBackend.last = None
+        with mock.patch("rhino_bt.runtime.session.DryBackend", RecordingBackend):
+            summary = run_dry(script, log_path=log_path)
+        backend = RecordingBackend.last
+        assert backend is not None
+        return DryRun(script, summary, read_log(log_path), log_path, backend.commands, backend.measured)
+
+
+@pytest.fixture
+def harness(tmp_path: Path) -> Harness:
+    """A :class:`Harness` writing under ``tmp_path``."""
+    return Harness(tmp_path)
+
+
+RunFn = Callable[..., DryRun]
+
+
+def scenario_of(text: str) -> Scenario:
+    """Parse a scenario from text (no files)."""
+    return parse_scenario(dedent(text), "<test>")
+
+
+def spans(log: Sequence[Record], key: str, value: object) -> Iterator[tuple[int, int]]:
+    """The [first, last] tick ranges on which ``log[key] == value``."""
+    start: int | None = None
+    for rec in log:
+        if rec[key] == value:
+            if start is None:
+                start = rec["tick"]
+        elif start is not None:
+            yield start, rec["tick"] - 1
+            start = None
+    if start is not None:
+        yield start, log[-1]["tick"]
+
+
+def occupancy_changes(log: Sequence[Record]) -> list[tuple[int, Mapping[str, str]]]:
+    """(tick, occupancy + state) on every tick where either changed from the tick before."""
+    changes = []
+    previous: dict[str, str] | None = None
+    for rec in log:
+        now = {**rec["occupancy"], **rec["state"]}
+        if previous is not None and now != previous:
+            changes.append((rec["tick"], now))
+        previous = now
+    return changes
