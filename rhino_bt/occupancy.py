@@ -26,7 +26,7 @@ from functools import cached_property
 
 import networkx as nx
 
-from rhino_bt.scenario import Condition, Scenario, Skill, Transition
+from rhino_bt.scenario import TOGGLE, Condition, Scenario, Skill, Transition
 
 
 @dataclass(frozen=True, order=True)
@@ -79,6 +79,25 @@ class State:
         return "[" + ", ".join(self.values) + "]"
 
 
+def apply_transition(scenario: Scenario, state: State, transition: Transition) -> State:
+    """The state after a skill's transition, with ``toggle`` effects resolved.
+
+    Args:
+        scenario: the scenario (its domains say what a toggle flips to).
+        state: the state before.
+        transition: the skill's end and effects.
+    """
+    if TOGGLE not in transition.values():
+        return state.apply(transition)
+    concrete = {}
+    for name, value in transition.items():
+        if value == TOGGLE and value not in scenario.domain(name):
+            first, second = scenario.domain(name)
+            value = second if state[name] == first else first
+        concrete[name] = value
+    return state.apply(concrete)
+
+
 def initial_state(scenario: Scenario) -> State:
     """The scenario's initial state."""
     return State.of(scenario.variables, scenario.initial)
@@ -112,7 +131,7 @@ def successors(scenario: Scenario, state: State, *, resolvable_only: bool) -> It
             continue
         if not skill.transition or not state.meets(skill.precondition):
             continue
-        after = state.apply(skill.transition)
+        after = apply_transition(scenario, state, skill.transition)
         if after != state:
             yield skill, after
 

@@ -30,6 +30,7 @@ import pydot
 
 from rhino_bt.compile import CompiledTree, compile_tree
 from rhino_bt.dsl import load_scenario
+from rhino_bt.errors import RhinoError
 from rhino_bt.nodes.accept import AcceptIntention
 from rhino_bt.nodes.guard import IntentionGuard
 from rhino_bt.nodes.interrupt import ReverseSkillInterrupt
@@ -396,17 +397,21 @@ def project_scenarios() -> list[Path]:
     return sorted((PROJECT_ROOT / "scenarios").glob("*.yaml"))
 
 
+class GraphvizError(RhinoError):
+    """Graphviz could not draw a graph (the CLI prints the message, exit status 2)."""
+
+
 def _run_dot(text: str, fmt: str, path: Path) -> None:
     """Run Graphviz ``dot`` on DOT text, writing ``path``.
 
     Raises:
-        RuntimeError: when ``dot`` fails.
+        GraphvizError: when ``dot`` fails.
     """
     done = subprocess.run(
         ["dot", f"-T{fmt}", "-o", str(path)], input=text.encode("utf-8"), capture_output=True, check=False
     )
     if done.returncode != 0:
-        raise RuntimeError(f"dot -T{fmt} failed: {done.stderr.decode('utf-8', 'replace').strip()}")
+        raise GraphvizError(f"dot -T{fmt} failed: {done.stderr.decode('utf-8', 'replace').strip()}")
 
 
 def write_outputs(outputs: dict[str, str], directory: Path, fmt: str) -> list[Path]:
@@ -421,7 +426,7 @@ def write_outputs(outputs: dict[str, str], directory: Path, fmt: str) -> list[Pa
         The files written, in order.
 
     Raises:
-        RuntimeError: when Graphviz fails on a graph.
+        GraphvizError: when Graphviz fails on a graph.
     """
     directory.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

@@ -39,6 +39,9 @@ ANY = "any"
 UNCHANGED = "-"
 """In a list-form transition: this hand keeps what it holds."""
 
+TOGGLE = "toggle"
+"""In ``effects``: flip a two-valued world variable (``lamp: toggle`` turns on to off, off to on)."""
+
 IDLE = "idle"
 """The idle skill and the idle intention: both exist without being declared."""
 
@@ -49,7 +52,7 @@ Condition = Mapping[str, str]
 """variable -> required value; variables not named are ``any``."""
 
 Transition = Mapping[str, str]
-"""variable -> value after the skill succeeds; variables not named are unchanged."""
+"""variable -> value after the skill succeeds (or ``toggle``); variables not named are unchanged."""
 
 
 def frozen_map(items: Mapping[str, str] | None = None) -> Mapping[str, str]:

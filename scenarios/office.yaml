@@ -37,7 +37,7 @@ skills:
     resolvable: false
     timeout_s: 15
     nominal_s: 7.50
-    policy: {type: act, checkpoint: models/checkpoints/office/settle_cap.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/settle_cap.pt}
 
   handover_cap:
     kind: manipulation
@@ -55,7 +55,7 @@ skills:
     resolvable: false
     timeout_s: 15
     nominal_s: 8.64
-    policy: {type: act, checkpoint: models/checkpoints/office/handover_cap.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/handover_cap.pt}
 
   pick_book:
     kind: manipulation
@@ -70,7 +70,7 @@ skills:
     on_interrupt: finish
     timeout_s: 15
     nominal_s: 10.81
-    policy: {type: act, checkpoint: models/checkpoints/office/pick_book.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/pick_book.pt}
 
   pick_stamp:
     kind: manipulation
@@ -81,7 +81,7 @@ skills:
     on_interrupt: reverse         # put the stamp back
     timeout_s: 15
     nominal_s: 4.80
-    policy: {type: act, checkpoint: models/checkpoints/office/pick_stamp.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/pick_stamp.pt}
 
   stamp_paper:
     kind: manipulation
@@ -93,7 +93,7 @@ skills:
     on_interrupt: return_to_start
     timeout_s: 10
     nominal_s: 5.64
-    policy: {type: act, checkpoint: models/checkpoints/office/stamp_paper.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/stamp_paper.pt}
 
   place_stamp:
     kind: manipulation
@@ -104,33 +104,23 @@ skills:
     on_interrupt: reverse         # grasp the stamp again
     timeout_s: 15
     nominal_s: 4.74
-    policy: {type: act, checkpoint: models/checkpoints/office/place_stamp.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/place_stamp.pt}
 
   # The lamp. One learned motion, toggle_lamp, presses the lamp's switch: the same motion
-  # turns it off and on. In this DSL a skill has fixed requires/effects, so one skill cannot
-  # set lamp: off at one time and lamp: on at another, and a second skill name
-  # (toggle_lamp_on) would leave the facts' skill names. Chosen here: toggle_lamp is what the
-  # paper's table says, [empty, any] -> [-, -], with no requires and no effects, and both
-  # lie_down (lamp off) and sit_up (lamp on) lead to it unconditionally. The lamp works: each
-  # request presses the switch once. What it does not do: the `lamp` variable keeps its
-  # initial value (on) and guards nothing, so a repeated lie_down would press the switch
-  # again. The rejected alternatives are worse: effects {lamp: off} would record a wrong lamp
-  # after sit_up; requires {lamp: on} would refuse every sit_up; `when: {lamp: ...}` cases
-  # over a lamp no skill changes would make sit_up unreachable.
-  # Once the DSL can say that a skill flips a variable, the faithful form is:
-  #   toggle_lamp: effects that toggle lamp (on <-> off);
-  #   lie_down: [{when: {lamp: on}, skill: toggle_lamp}]
-  #   sit_up:   [{when: {lamp: off}, skill: toggle_lamp}]
+  # turns it off and on, so its effect is `toggle` (on <-> off). Which way the human wants it
+  # is said by the intentions: lie_down applies only while the lamp is on, sit_up only while
+  # it is off, so a second lie_down in the dark is refused instead of turning the lamp back on.
   toggle_lamp:
     kind: manipulation
     arm: left
     start: [empty, any]
     end: ['-', '-']
-    # No reverse, and no state to keep true: withdrawing the arm to the start pose.
+    effects: {lamp: toggle}
+    # No reverse: an interrupted press withdraws the arm to the start pose, lamp unchanged.
     on_interrupt: return_to_start
     timeout_s: 15
     nominal_s: 5.06
-    policy: {type: act, checkpoint: models/checkpoints/office/toggle_lamp.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/toggle_lamp.pt}
 
   # ------------------------------------------------------------ expressive motions (diffusion)
   # No cheers here: it needs the can, which the office does not have, and the office has no
@@ -139,31 +129,31 @@ skills:
     kind: motion
     arm: right
     start: [any, empty]
-    policy: {type: diffusion, checkpoint: models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
   shake_hands:
     kind: motion
     arm: right                    # reaches to the human's hand
     start: [any, empty]
-    policy: {type: diffusion, checkpoint: models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
   take_photo:
     kind: motion
     arm: right                    # V-sign while the human holds up a phone
     start: [any, empty]
-    policy: {type: diffusion, checkpoint: models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
   thumb_up:
     kind: motion
     arm: dual
     start: [empty, empty]
-    policy: {type: diffusion, checkpoint: models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
   spread_hands:
     kind: motion
     arm: dual
     start: [empty, empty]
-    policy: {type: diffusion, checkpoint: models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
 intentions:
   idle: {skill: idle}
@@ -173,8 +163,8 @@ intentions:
   handing_file: {skill: pick_stamp}
   pointing_file: {skill: stamp_paper}       # the resolver inserts pick_stamp when it is missing
   retrieve_file: {skill: place_stamp}
-  lie_down: {skill: toggle_lamp}            # lamp off (see toggle_lamp)
-  sit_up: {skill: toggle_lamp}              # lamp on (see toggle_lamp)
+  lie_down: [{when: {lamp: on}, skill: toggle_lamp}]    # lamp off
+  sit_up: [{when: {lamp: off}, skill: toggle_lamp}]     # lamp on
   shaking_hand: {skill: shake_hands}
   thumbup: {skill: thumb_up}
   waving: {skill: wave}

@@ -5,8 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import networkx as nx
+import pytest
 
 from rhino_bt.dsl import load_scenario, parse_scenario
+from rhino_bt.errors import ScenarioError
 from rhino_bt.occupancy import OccupancyGraph, State, initial_state, reachable_states
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -95,3 +97,32 @@ intentions:
     start = initial_state(scenario)
     assert start.as_dict() == {"left": "empty", "right": "empty", "lamp": "on"}
     assert graph.plan(start, scenario.skills["read"].precondition) == ("pick_tool", "switch_off")
+
+
+LAMP = """\
+scenario: lamp_toggle
+hands: {left: [], right: []}
+state: {lamp: [on, off]}
+skills:
+  toggle_lamp: {arm: left, start: [empty, any], effects: {lamp: toggle}, nominal_s: 5}
+intentions:
+  lie_down: [{when: {lamp: on}, skill: toggle_lamp}]
+  sit_up: [{when: {lamp: off}, skill: toggle_lamp}]
+"""
+
+
+def test_toggle_effect_flips_a_two_valued_variable_both_ways() -> None:
+    scenario = parse_scenario(LAMP, "lamp.yaml")
+    start = initial_state(scenario)
+    assert start["lamp"] == "on"  # the first listed value by default
+    states = reachable_states(scenario)
+    assert {s["lamp"] for s in states} == {"on", "off"}
+    graph = OccupancyGraph(scenario)
+    assert graph.plan(start, {"lamp": "off"}) == ("toggle_lamp",)
+
+
+def test_toggle_on_a_variable_with_three_values_is_an_error() -> None:
+    text = LAMP.replace("[on, off]", "[on, off, dim]")
+    with pytest.raises(ScenarioError) as error:
+        parse_scenario(text, "lamp.yaml")
+    assert any("exactly two values" in d.message and d.mark.line == 5 for d in error.value.errors)

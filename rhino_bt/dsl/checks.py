@@ -6,7 +6,7 @@ from collections.abc import Set
 
 from rhino_bt.dsl.nodes import Reader
 from rhino_bt.occupancy import State, initial_state, successors
-from rhino_bt.scenario import HANDS, Scenario, Skill
+from rhino_bt.scenario import HANDS, TOGGLE, Scenario, Skill
 
 MAX_STATES = 200_000
 """The reachability warning is skipped for scenarios with more reachable states than this."""
@@ -41,8 +41,8 @@ def _check_undo(r: Reader, forward: Skill, reverse: Skill) -> None:
     undo = reverse.transition
     for variable, after in forward.transition.items():
         before = pre.get(variable)
-        if before == after:
-            continue
+        if before == after or (after == TOGGLE and undo.get(variable) == TOGGLE):
+            continue  # a toggle is undone by a toggle
         if before is None:
             key = "start" if variable in HANDS else "requires"
             r.error(

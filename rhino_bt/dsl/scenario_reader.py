@@ -22,6 +22,7 @@ from rhino_bt.scenario import (
     EMPTY,
     HANDS,
     IDLE,
+    TOGGLE,
     UNCHANGED,
     Arm,
     Intention,
@@ -112,6 +113,7 @@ def read_assignment(
     wildcard: str | None,
     list_form: bool,
     misplaced: Callable[[str], str] | None = None,
+    toggle: bool = False,
 ) -> tuple[dict[str, str], bool]:
     """Read a condition or a transition in map form (or ``[left, right]`` list form).
 
@@ -124,6 +126,7 @@ def read_assignment(
         wildcard: ``any`` (no requirement) or ``-`` (unchanged); such entries are dropped.
         list_form: whether ``[left, right]`` is accepted.
         misplaced: a hint for a known variable that belongs to another key.
+        toggle: whether ``toggle`` may flip a two-valued variable (``effects``).
 
     Returns:
         The assignment without wildcard entries, and whether it was read without error.
@@ -179,6 +182,16 @@ def read_assignment(
                 else ("give a value: " + ", ".join(domain))
             )
             r.error(value_node, f"'{value}' ({meaning}) is not allowed in {what}", fix)
+            continue
+        if toggle and value == TOGGLE and value not in domain:
+            if len(domain) != 2:
+                r.error(
+                    value_node,
+                    f"'{TOGGLE}' flips a variable with exactly two values; '{variable}' has {len(domain)}",
+                    "name the value it takes instead",
+                )
+                continue
+            result[variable] = value
             continue
         if value not in domain:
             hint = did_you_mean(value, domain)
@@ -506,6 +519,7 @@ def _read_skill(r: Reader, name: str, entry: Entry, domains: Domains) -> ReadSki
             wildcard=UNCHANGED,
             list_form=False,
             misplaced=_state_only("end"),
+            toggle=True,
         )
         ok = ok and good
 

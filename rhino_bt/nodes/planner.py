@@ -28,7 +28,7 @@ from enum import Enum
 import numpy as np
 
 from rhino_bt.intent.debouncer import IntentReading
-from rhino_bt.occupancy import OccupancyGraph, State, initial_state
+from rhino_bt.occupancy import OccupancyGraph, State, apply_transition, initial_state
 from rhino_bt.scenario import IDLE, OnInterrupt, Scenario, Skill, SkillKind, SkillResult
 
 
@@ -259,7 +259,7 @@ class PlannerState:
         """The state the new plan will start from (rule 5); None when J is to be dropped."""
         if self.unwind is not None:
             if self.unwind.mode is UnwindMode.FINISH and self.active is not None:
-                return self.occupancy.apply(self.skill(self.active.skill).transition)
+                return apply_transition(self.scenario, self.occupancy, self.skill(self.active.skill).transition)
             return self.occupancy
         if not self.manipulation_running or self.active is None:
             return self.occupancy
@@ -267,7 +267,7 @@ class PlannerState:
         if mode is OnInterrupt.NONE:
             return None
         if mode is OnInterrupt.FINISH:
-            return self.occupancy.apply(self.skill(self.active.skill).transition)
+            return apply_transition(self.scenario, self.occupancy, self.skill(self.active.skill).transition)
         return self.occupancy
 
     def _switch_to(self, request: Request | None) -> None:
@@ -338,7 +338,7 @@ class PlannerState:
             if restore is not None:
                 self.occupancy = restore
             elif skill.kind is SkillKind.MANIPULATION and run.role is not Role.RETURN_TO_START:
-                self.occupancy = self.occupancy.apply(skill.transition)
+                self.occupancy = apply_transition(self.scenario, self.occupancy, skill.transition)
         if skill.is_manipulation:
             self.cooldown = self.scenario.planner.cooldown_frames
         if self.active is run:
