@@ -29,7 +29,10 @@ import numpy as np
 
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.occupancy import OccupancyGraph, State, apply_transition, initial_state
-from rhino_bt.scenario import IDLE, OnInterrupt, Scenario, Skill, SkillKind, SkillResult
+from rhino_bt.scenario import IDLE, OnInterrupt, Scenario, Skill, SkillKind, SkillResult, SuccessSpec
+
+_EPS = 1e-9
+"""Timers are sums of tick periods: compare them with this slack."""
 
 
 @dataclass(frozen=True)
@@ -278,9 +281,8 @@ class PlannerState:
             return
         if self.manipulation_running and self.active is not None:
             mode = self.skill(self.active.skill).on_interrupt
-            if mode is OnInterrupt.NONE:  # cancel or idle under a no-interrupt skill
+            if mode is OnInterrupt.NONE:  # cancel under a no-interrupt skill: it completes, then idle
                 self.unwind = Unwind(UnwindMode.FINISH, self.active.skill, None)
-                self.plan.clear()
                 return
             kind = UnwindMode.FINISH if mode is OnInterrupt.FINISH else UnwindMode.UNDO
             self.unwind = Unwind(kind, self.active.skill, request)
@@ -303,6 +305,46 @@ class PlannerState:
             self.request = None
         self.owner = None
         self.plan.clear()
+
+    def make_plan(self, target: Skill) -> bool:
+        """Rule 7: the owner's plan, prerequisites then ``target``, from the current state.
+
+        Args:
+            target: the owner's target skill.
+
+        Returns:
+            True when a plan was made; False when no path exists (the owner is refused).
+        """
+        steps = self.graph.plan(self.occupancy, target.precondition)
+        if steps is None:
+            self.refuse_owner(f"no path from {self.occupancy} to what '{target.name}' needs")
+            return False
+        self.plan[:] = [*steps, target.name]
+        return True
+
+    def outcome(
+        self, skill: Skill, success: SuccessSpec, run: SkillRun, progress: float | None, reading: IntentReading
+    ) -> SkillResult | None:
+        """Rule 8: how a running skill ends on this tick, or None while it goes on.
+
+        Args:
+            skill: the running skill.
+            success: its success rule (return-to-start has its own).
+            run: its run, with the elapsed time.
+            progress: the policy's progress this tick.
+            reading: the debouncer's reading (a motion mirrors the human's gesture).
+        """
+        if skill.kind is SkillKind.IDLE:
+            return None
+        timed_out = skill.timeout_s is not None and run.elapsed_s >= skill.timeout_s - _EPS
+        if skill.kind is SkillKind.MOTION:
+            mirrored = self.owner.intention if self.owner is not None else None
+            if reading.candidate != mirrored and reading.count >= self.scenario.planner.stable_frames:
+                return SkillResult.ENDED
+            return SkillResult.TIMEOUT if timed_out else None
+        if progress is not None and run.elapsed_s >= success.warmup_s - _EPS and progress >= success.threshold + _EPS:
+            return SkillResult.SUCCESS
+        return SkillResult.TIMEOUT if timed_out else None
 
     def refuse_owner(self, reason: str) -> None:
         """The owner's plan cannot be made from the state the interruption left: refuse it."""

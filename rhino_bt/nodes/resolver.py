@@ -64,19 +64,12 @@ class OccupancyResolver(py_trees.composites.Composite):
         self._refused = False
         self.bb = blackboard.Ports(label, namespace, read=(blackboard.PLANNER,))
 
-    def _owns(self, planner: PlannerState) -> bool:
-        owner = planner.owner
-        return owner is not None and owner.intention == self.intention and owner.case == self.case
-
     def _make_plan(self, planner: PlannerState) -> bool:
-        steps = planner.graph.plan(planner.occupancy, self.target.precondition)
-        if steps is None:
-            planner.refuse_owner(f"no path from {planner.occupancy} to what '{self.target.name}' needs")
+        if not planner.make_plan(self.target):
             return False
-        missing = [name for name in steps if name not in self._by_skill]
+        missing = [name for name in planner.plan if name not in self._by_skill]
         if missing:
             raise RuntimeError(f"resolver '{self.name}' has no child for prerequisites {missing}")
-        planner.plan[:] = [*steps, self.target.name]
         return True
 
     def initialise(self) -> None:
@@ -90,12 +83,13 @@ class OccupancyResolver(py_trees.composites.Composite):
         planner: PlannerState = self.bb.planner.get()
         status = Status.FAILURE
         while not self._refused and planner.plan:
+            owner = planner.owner
             child = self._by_skill[planner.plan[0]]
             yield from child.tick()
             if child.status == Status.RUNNING:
                 status = Status.RUNNING
                 break
-            if not self._owns(planner):
+            if planner.owner is not owner:  # handed over (an undo ended), even to an equal request
                 break
             if planner.unwind is not None and planner.unwind.mode is UnwindMode.FINISH:
                 planner.hand_over()  # the finishing skill is done: the pending request's turn

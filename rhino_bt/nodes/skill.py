@@ -27,9 +27,7 @@ from rhino_bt.nodes.base import RhinoBehaviour
 from rhino_bt.nodes.planner import PlannerState, Role, SkillRun
 from rhino_bt.occupancy import State
 from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput
-from rhino_bt.scenario import Skill, SkillKind, SkillResult, SuccessSpec
-
-_EPS = 1e-9
+from rhino_bt.scenario import Skill, SkillResult, SuccessSpec
 
 
 class SkillLeaf(RhinoBehaviour):
@@ -103,28 +101,8 @@ class SkillLeaf(RhinoBehaviour):
             self.bb.command.set(Command(observation.robot.q.copy(), hold=True, source=self.skill.name))
             return self._end(planner, SkillResult.FAILED)
         self.bb.command.set(Command(out.q, source=self.skill.name))
-        kind = self.skill.kind
-        if kind is SkillKind.IDLE:
-            return Status.RUNNING
-        if kind is SkillKind.MOTION:
-            reading = self.bb.intent.get()
-            owner = planner.owner
-            mirrored = owner.intention if owner is not None else None
-            if reading.candidate != mirrored and reading.count >= planner.scenario.planner.stable_frames:
-                return self._end(planner, SkillResult.ENDED)
-            if self.skill.timeout_s is not None and run.elapsed_s >= self.skill.timeout_s - _EPS:
-                return self._end(planner, SkillResult.TIMEOUT)
-            return Status.RUNNING
-        progress = out.progress
-        if (
-            progress is not None
-            and run.elapsed_s >= self.success.warmup_s - _EPS
-            and progress >= self.success.threshold + _EPS
-        ):
-            return self._end(planner, SkillResult.SUCCESS)
-        if self.skill.timeout_s is not None and run.elapsed_s >= self.skill.timeout_s - _EPS:
-            return self._end(planner, SkillResult.TIMEOUT)
-        return Status.RUNNING
+        result = planner.outcome(self.skill, self.success, run, out.progress, self.bb.intent.get())
+        return Status.RUNNING if result is None else self._end(planner, result)
 
     def _end(self, planner: PlannerState, result: SkillResult) -> Status:
         assert self.run is not None

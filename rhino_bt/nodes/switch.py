@@ -69,7 +69,7 @@ class IntentionSwitch(py_trees.composites.Composite):
                 previous.stop(Status.INVALID)
             self.current_child = child
             yield from child.tick()
-            if child.status == Status.RUNNING or planner.owner == owner:
-                break
+            if child.status == Status.RUNNING or planner.owner is owner:
+                break  # else the branch handed the robot over: follow on this tick
         self.status = child.status
         yield self

@@ -19,15 +19,39 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
-from rhino_bt.backends.base import Backend, Command
-from rhino_bt.compile import CompiledTree
-from rhino_bt.intent.debouncer import Debouncer
+from rhino_bt.backends.base import Backend, Command, Observation
+from rhino_bt.intent.debouncer import Debouncer, IntentReading
 from rhino_bt.intent.source import IntentionSource
 from rhino_bt.nodes.blackboard import TickClock
+from rhino_bt.nodes.planner import PlannerState
+from rhino_bt.nodes.safety import SafetyReport
 from rhino_bt.runtime.clock import Clock
 from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.summary import RunSummary
+from rhino_bt.scenario import Scenario
+
+
+class Tickable(Protocol):
+    """What the tick loop drives: a compiled tree (or the benchmark's plain state machine)."""
+
+    scenario: Scenario
+    planner: PlannerState
+
+    @property
+    def paused(self) -> bool:
+        """Whether the task was paused by safety on the last tick."""
+        ...
+
+    @property
+    def safety(self) -> SafetyReport:
+        """The latest safety report."""
+        ...
+
+    def tick(self, clock: TickClock, observation: Observation, reading: IntentReading) -> Command | None:
+        """One tick; the command, or None when nothing wrote one."""
+        ...
 
 
 @dataclass
@@ -43,7 +67,7 @@ class TickLoop:
         on_tick: called after each tick with the record (progress bars, videos).
     """
 
-    tree: CompiledTree
+    tree: Tickable
     backend: Backend
     source: IntentionSource
     clock: Clock

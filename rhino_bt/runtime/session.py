@@ -6,17 +6,19 @@ add their own ``run_*`` beside it as they come.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from rhino_bt.backends.dry import DryBackend
 from rhino_bt.compile import compile_tree
 from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.occupancy import initial_state
+from rhino_bt.policies.base import PolicyFactory
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.clock import SimClock
 from rhino_bt.runtime.log import TickLog
-from rhino_bt.runtime.loop import TickLoop
+from rhino_bt.runtime.loop import Tickable, TickLoop
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import OutcomeEvent, Scenario, Script
 
@@ -26,7 +28,18 @@ def script_for(scenario: Scenario, seconds: float) -> Script:
     return Script(scenario=scenario, duration_s=seconds, source=scenario.source)
 
 
-def run_dry(script: Script, *, seconds: float | None = None, log_path: str | Path | None = None) -> RunSummary:
+def _compile(scenario: Scenario, policies: PolicyFactory) -> Tickable:
+    return compile_tree(scenario, policies)
+
+
+def run_dry(
+    script: Script,
+    *,
+    seconds: float | None = None,
+    log_path: str | Path | None = None,
+    build: Callable[[Scenario, PolicyFactory], Tickable] = _compile,
+    wrap: Callable[[Tickable], Tickable] | None = None,
+) -> RunSummary:
     """Run a script with the timed stand-in policies on the simulated clock.
 
     Deterministic: the same script gives the same log, tick for tick (apart from the
@@ -36,6 +49,9 @@ def run_dry(script: Script, *, seconds: float | None = None, log_path: str | Pat
         script: the script to play.
         seconds: how long to run; the script's ``duration_s`` when None.
         log_path: where to write the JSON-lines tick log, or None.
+        build: makes what the loop drives from the scenario and the policies: the compiled
+            tree by default (the bench passes its plain state machine).
+        wrap: wraps what ``build`` made before the loop drives it (the bench's timer).
 
     Returns:
         The run's summary.
@@ -43,7 +59,9 @@ def run_dry(script: Script, *, seconds: float | None = None, log_path: str | Pat
     scenario = script.scenario
     profile = PROFILES[scenario.robot]
     outcomes = ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent))
-    tree = compile_tree(scenario, DryPolicies(profile, outcomes))
+    tree = build(scenario, DryPolicies(profile, outcomes))
+    if wrap is not None:
+        tree = wrap(tree)
     q0 = profile.idle_pose(initial_state(scenario).as_dict())
     backend = DryBackend(profile, script, q0, scenario.period_s)
     source = ScriptIntentionSource(script, list(scenario.intentions))

@@ -1,0 +1,382 @@
+"""``rhino-bt bench``: the compiled tree's tick cost against the plain state machine.
+
+Both are driven by the same tick loop, backend, intention source and clock over the same
+script (the dining demo by default); only their ``tick()`` calls are timed, one
+``perf_counter_ns`` pair around each, so the backend, the debouncer and the log do not count.
+Figures:
+
+- compile: loading ``dining.yaml`` and compiling its tree, median of several runs (ms);
+- tree tick and state-machine tick: p50 and p99 over every tick of the run (µs), the lowest
+  of each over ``--repeat`` runs (the run least disturbed by the machine);
+- their ratio (tree / state machine) at p50 and p99, from those lowest figures;
+- whether the two runs did the same thing: every skill run, refusal, final state, paused
+  tick and every tick's command. A difference is printed and the exit status is 1.
+
+Targets (printed with PASS/MISS; a MISS does not change the exit status): tree tick p99
+≤ 300 µs, ratio ≤ 3, compile ≤ 100 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rhino_bt import dsl
+from rhino_bt.backends.base import Command, Observation
+from rhino_bt.baseline import AlgorithmOneMachine
+from rhino_bt.compile import compile_tree
+from rhino_bt.intent.debouncer import IntentReading
+from rhino_bt.nodes.blackboard import TickClock
+from rhino_bt.nodes.planner import PlannerState, SkillRun
+from rhino_bt.nodes.safety import SafetyReport
+from rhino_bt.policies.standin import DryPolicies
+from rhino_bt.robots.h1 import PROFILES
+from rhino_bt.runtime.loop import Tickable
+from rhino_bt.runtime.session import run_dry
+from rhino_bt.runtime.summary import RunSummary
+from rhino_bt.scenario import Scenario, Script
+
+TARGET_TREE_P99_US = 300.0
+TARGET_RATIO = 3.0
+TARGET_COMPILE_MS = 100.0
+COMPILE_SAMPLES = 5
+"""Compiles timed per repeat; the figure is the median of all of them."""
+
+
+class TimedTick:
+    """Wraps a tree or the state machine: times each ``tick()`` alone and keeps its command.
+
+    Args:
+        inner: what is timed.
+    """
+
+    def __init__(self, inner: Tickable) -> None:
+        self.inner = inner
+        self.scenario: Scenario = inner.scenario
+        self.planner: PlannerState = inner.planner
+        self.ns: list[int] = []
+        self.commands: list[Command | None] = []
+
+    @property
+    def paused(self) -> bool:
+        """The wrapped object's pause flag."""
+        return self.inner.paused
+
+    @property
+    def safety(self) -> SafetyReport:
+        """The wrapped object's safety report."""
+        return self.inner.safety
+
+    def tick(self, clock: TickClock, observation: Observation, reading: IntentReading) -> Command | None:
+        """Tick the wrapped object, timing only that call.
+
+        Args:
+            clock: the tick's clock.
+            observation: the backend's reading.
+            reading: the debouncer's output.
+
+        Returns:
+            The wrapped object's command.
+        """
+        start = time.perf_counter_ns()
+        command = self.inner.tick(clock, observation, reading)
+        self.ns.append(time.perf_counter_ns() - start)
+        self.commands.append(command)
+        return command
+
+
+@dataclass
+class Timed:
+    """One timed run: its summary, per-tick cost and commands."""
+
+    summary: RunSummary
+    ns: list[int]
+    commands: list[Command | None]
+
+    def percentile_us(self, q: float) -> float:
+        """The q-th percentile of the tick cost, in µs."""
+        return float(np.percentile(np.asarray(self.ns, dtype=float), q)) / 1000.0
+
+
+def timed_run(script: Script, which: str) -> Timed:
+    """Play ``script`` with the tree (``which="tree"``) or the state machine (``"machine"``).
+
+    Args:
+        script: the script.
+        which: ``tree`` or ``machine``.
+
+    Returns:
+        The run with its tick costs.
+    """
+    holder: list[TimedTick] = []
+
+    def wrap(inner: Tickable) -> Tickable:
+        timer = TimedTick(inner)
+        holder.append(timer)
+        return timer
+
+    build = compile_tree if which == "tree" else AlgorithmOneMachine
+    summary = run_dry(script, build=build, wrap=wrap)
+    return Timed(summary, holder[0].ns, holder[0].commands)
+
+
+def run_row(run: SkillRun) -> tuple[str, str, int, int | None, str | None]:
+    """What the comparison looks at in a run: skill, role, start tick, end tick, result."""
+    result = None if run.result is None else run.result.value
+    return (run.skill, run.role.value, run.start_tick, run.end_tick, result)
+
+
+def first_difference(
+    a: RunSummary,
+    b: RunSummary,
+    a_commands: Sequence[Command | None] = (),
+    b_commands: Sequence[Command | None] = (),
+) -> str | None:
+    """The first way two runs differ (tree first, machine second), or None when identical.
+
+    Compares the skill runs (skill, role, start and end tick, result), the refusals, the final
+    state, the paused ticks and, when given, every tick's command (source, hold, targets).
+
+    Args:
+        a: the tree's summary.
+        b: the state machine's summary.
+        a_commands: the tree's command of each tick.
+        b_commands: the state machine's command of each tick.
+
+    Returns:
+        A one-line description, or None.
+    """
+    runs_a = [run_row(r) for r in a.runs]
+    runs_b = [run_row(r) for r in b.runs]
+    for i, (x, y) in enumerate(zip(runs_a, runs_b, strict=False)):
+        if x != y:
+            return f"run {i}: tree {x}, state machine {y}"
+    if len(runs_a) != len(runs_b):
+        return f"runs: tree {len(runs_a)}, state machine {len(runs_b)}"
+    refusals_a = [r.as_dict() for r in a.refusals]
+    refusals_b = [r.as_dict() for r in b.refusals]
+    if refusals_a != refusals_b:
+        return f"refusals: tree {refusals_a}, state machine {refusals_b}"
+    if dict(a.final) != dict(b.final):
+        return f"final: tree {dict(a.final)}, state machine {dict(b.final)}"
+    if a.paused_ticks != b.paused_ticks:
+        return f"paused ticks: tree {a.paused_ticks}, state machine {b.paused_ticks}"
+    if len(a_commands) != len(b_commands):
+        return f"commands: tree {len(a_commands)}, state machine {len(b_commands)}"
+    for k, (p, q) in enumerate(zip(a_commands, b_commands, strict=True)):
+        if p is None or q is None:
+            if p is not q:
+                return f"tick {k}: command tree {p}, state machine {q}"
+            continue
+        if p.source != q.source or p.hold != q.hold or not np.array_equal(p.q, q.q):
+            return f"tick {k}: command tree {p.source}/{p.hold}, state machine {q.source}/{q.hold}"
+    return None
+
+
+@dataclass
+class BenchFigures:
+    """What ``rhino-bt bench`` measured (µs, ms), best over the repeats."""
+
+    script: str
+    scenario_file: str
+    ticks: int
+    repeat: int
+    compile_ms: float
+    tree_p50_us: float
+    tree_p99_us: float
+    machine_p50_us: float
+    machine_p99_us: float
+    identical: bool
+    difference: str | None = None
+    per_repeat: list[dict[str, float]] = field(default_factory=list)
+
+    @property
+    def ratio_p50(self) -> float:
+        """Tree / state machine at p50."""
+        return self.tree_p50_us / self.machine_p50_us
+
+    @property
+    def ratio_p99(self) -> float:
+        """Tree / state machine at p99."""
+        return self.tree_p99_us / self.machine_p99_us
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready figures with their targets."""
+        return {
+            "script": self.script,
+            "scenario_file": self.scenario_file,
+            "ticks": self.ticks,
+            "repeat": self.repeat,
+            "statistic": "lowest percentile over repeats; compile: median of all samples",
+            "compile_ms": round(self.compile_ms, 3),
+            "tree_tick_us": {"p50": round(self.tree_p50_us, 2), "p99": round(self.tree_p99_us, 2)},
+            "machine_tick_us": {"p50": round(self.machine_p50_us, 2), "p99": round(self.machine_p99_us, 2)},
+            "ratio": {"p50": round(self.ratio_p50, 3), "p99": round(self.ratio_p99, 3)},
+            "targets": {
+                "tree_tick_p99_us": TARGET_TREE_P99_US,
+                "ratio": TARGET_RATIO,
+                "compile_ms": TARGET_COMPILE_MS,
+            },
+            "pass": {
+                "tree_tick_p99": self.tree_p99_us <= TARGET_TREE_P99_US,
+                "ratio_p50": self.ratio_p50 <= TARGET_RATIO,
+                "ratio_p99": self.ratio_p99 <= TARGET_RATIO,
+                "compile": self.compile_ms <= TARGET_COMPILE_MS,
+            },
+            "outputs_identical": self.identical,
+            "first_difference": self.difference,
+            "per_repeat": self.per_repeat,
+        }
+
+
+def compile_samples_ms(scenario_path: str | Path, n: int) -> list[float]:
+    """Time ``n`` loads and compiles of a scenario file (ms each).
+
+    Args:
+        scenario_path: the scenario YAML.
+        n: how many samples.
+
+    Returns:
+        One duration per sample.
+    """
+    samples: list[float] = []
+    for _ in range(n):
+        start = time.perf_counter()
+        scenario = dsl.load_scenario(scenario_path)
+        compile_tree(scenario, DryPolicies(PROFILES[scenario.robot]))
+        samples.append((time.perf_counter() - start) * 1000.0)
+    return samples
+
+
+def measure(script_path: str | Path, repeat: int, *, progress: bool = True) -> BenchFigures:
+    """Run the whole bench and return its figures.
+
+    Args:
+        script_path: the script both are driven with.
+        repeat: how many runs of each.
+        progress: print one line per repeat to stderr.
+
+    Returns:
+        The figures.
+    """
+    script = dsl.load_script(script_path)
+    repeat = max(1, repeat)
+    compile_ms: list[float] = []
+    trees: list[Timed] = []
+    machines: list[Timed] = []
+    difference: str | None = None
+    rows: list[dict[str, float]] = []
+    for i in range(repeat):
+        compile_ms.extend(compile_samples_ms(script.scenario.source, COMPILE_SAMPLES))
+        tree = timed_run(script, "tree")
+        machine = timed_run(script, "machine")
+        trees.append(tree)
+        machines.append(machine)
+        if difference is None:
+            difference = first_difference(tree.summary, machine.summary, tree.commands, machine.commands)
+        row = {
+            "tree_p50_us": tree.percentile_us(50),
+            "tree_p99_us": tree.percentile_us(99),
+            "machine_p50_us": machine.percentile_us(50),
+            "machine_p99_us": machine.percentile_us(99),
+        }
+        rows.append({k: round(v, 2) for k, v in row.items()})
+        if progress:
+            print(
+                f"repeat {i + 1}/{repeat}: tree p50 {row['tree_p50_us']:.1f} µs p99 "
+                f"{row['tree_p99_us']:.1f} µs; state machine p50 {row['machine_p50_us']:.1f} µs "
+                f"p99 {row['machine_p99_us']:.1f} µs",
+                file=sys.stderr,
+            )
+    return BenchFigures(
+        script=str(script_path),
+        scenario_file=Path(script.scenario.source).name,
+        ticks=trees[0].summary.ticks,
+        repeat=repeat,
+        compile_ms=statistics.median(compile_ms),
+        tree_p50_us=min(r["tree_p50_us"] for r in rows),
+        tree_p99_us=min(r["tree_p99_us"] for r in rows),
+        machine_p50_us=min(r["machine_p50_us"] for r in rows),
+        machine_p99_us=min(r["machine_p99_us"] for r in rows),
+        identical=difference is None,
+        difference=difference,
+        per_repeat=rows,
+    )
+
+
+def _verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def format_table(f: BenchFigures) -> str:
+    """The figures as an aligned table with targets and PASS/MISS.
+
+    Args:
+        f: the figures.
+
+    Returns:
+        The table, several lines.
+    """
+    rows: list[tuple[str, str, str, str]] = [
+        (
+            f"compile {f.scenario_file} (load + compile, median)",
+            f"{f.compile_ms:.1f} ms",
+            f"<= {TARGET_COMPILE_MS:g} ms",
+            _verdict(f.compile_ms <= TARGET_COMPILE_MS),
+        ),
+        ("tree tick p50", f"{f.tree_p50_us:.1f} µs", "", ""),
+        (
+            "tree tick p99",
+            f"{f.tree_p99_us:.1f} µs",
+            f"<= {TARGET_TREE_P99_US:g} µs",
+            _verdict(f.tree_p99_us <= TARGET_TREE_P99_US),
+        ),
+        ("state machine tick p50", f"{f.machine_p50_us:.1f} µs", "", ""),
+        ("state machine tick p99", f"{f.machine_p99_us:.1f} µs", "", ""),
+        (
+            "ratio tree / state machine, p50",
+            f"{f.ratio_p50:.2f}",
+            f"<= {TARGET_RATIO:g}",
+            _verdict(f.ratio_p50 <= TARGET_RATIO),
+        ),
+        (
+            "ratio tree / state machine, p99",
+            f"{f.ratio_p99:.2f}",
+            f"<= {TARGET_RATIO:g}",
+            _verdict(f.ratio_p99 <= TARGET_RATIO),
+        ),
+    ]
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    lines = [
+        f"rhino-bt bench: {f.script}, {f.ticks} ticks per run; tick figures are the lowest over "
+        f"{f.repeat} repeat(s), timing tick() only",
+    ]
+    for name, value, target, verdict in rows:
+        lines.append(f"  {name:<{widths[0]}}  {value:>{widths[1]}}  {target:<{widths[2]}}  {verdict}".rstrip())
+    lines.append("outputs identical: " + ("yes" if f.identical else f"NO, first difference: {f.difference}"))
+    return "\n".join(lines)
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    """``rhino-bt bench``: time the tree against the state machine (see the module docstring).
+
+    Args:
+        args: ``script`` (the script to drive both with), ``repeat`` (runs of each),
+            ``json`` (a file to write the figures to, or None).
+
+    Returns:
+        0, or 1 when the two runs' outputs differ.
+    """
+    figures = measure(args.script, args.repeat)
+    print(format_table(figures))
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures.as_dict(), indent=2) + "\n", encoding="utf-8")
+    return 0 if figures.identical else 1
