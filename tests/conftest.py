@@ -14,7 +14,7 @@ The timing model the tests derive their expectations from (DESIGN §4, 30 Hz):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from textwrap import dedent
@@ -24,7 +24,7 @@ from unittest import mock
 import numpy as np
 import pytest
 
-from rhino_bt.backends.base import Command
+from rhino_bt.backends.base import Command, Observation
 from rhino_bt.backends.dry import DryBackend
 from rhino_bt.dsl import parse_scenario, parse_script
 from rhino_bt.nodes.planner import SkillRun
@@ -74,15 +74,16 @@ def timeout_ticks(timeout_s: float) -> int:
 class RecordingBackend(DryBackend):
     """The dry backend, keeping every command written and every pose read (one per tick)."""
 
+    last: RecordingBackend | None = None
+    """The backend the latest run made (``run_dry`` builds its own)."""
+
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.commands: list[Command] = []
         self.measured: list[np.ndarray] = []
         RecordingBackend.last = self
 
-    last: RecordingBackend | None = None
-
-    def read(self, t: float) -> Any:
+    def read(self, t: float) -> Observation:
         observation = super().read(t)
         self.measured.append(observation.robot.q.copy())
         return observation
@@ -133,8 +134,9 @@ class DryRun:
         """(tick, intention) of every acceptance in the log."""
         return [(rec["tick"], rec["accepted"]) for rec in self.log if rec["accepted"] is not None]
 
-    def at(self, tick: int) -> Record:
-        """The log record of one tick."""
+    def at(self, tick: int | None) -> Record:
+        """The log record of one tick (None fails: a run that never ended)."""
+        assert tick is not None, "no such tick"
         rec = self.log[tick]
         assert rec["tick"] == tick
         return rec
@@ -182,9 +184,6 @@ def harness(tmp_path: Path) -> Harness:
     return Harness(tmp_path)
 
 
-RunFn = Callable[..., DryRun]
-
-
 def scenario_of(text: str) -> Scenario:
     """Parse a scenario from text (no files)."""
     return parse_scenario(dedent(text), "<test>")
@@ -206,7 +205,7 @@ def spans(log: Sequence[Record], key: str, value: object) -> Iterator[tuple[int,
 
 def occupancy_changes(log: Sequence[Record]) -> list[tuple[int, Mapping[str, str]]]:
     """(tick, occupancy + state) on every tick where either changed from the tick before."""
-    changes = []
+    changes: list[tuple[int, Mapping[str, str]]] = []
     previous: dict[str, str] | None = None
     for rec in log:
         now = {**rec["occupancy"], **rec["state"]}

@@ -154,10 +154,10 @@ SCRIPTS: dict[str, tuple[float, list[str]]] = {
     ),
 }
 
-TREE_BUGS = {
-    "none_cancel": "tree: cancel under on_interrupt none clears the plan, orphaning the running "
-    "leaf; it is interrupted a tick later and restarted",
-    "reaccept_during_undo": "tree: a request equal to the undone owner is dropped after the undo "
+REGRESSIONS = {
+    "none_cancel": "cancel under on_interrupt none once cleared the plan, orphaning the running "
+    "leaf, which was interrupted a tick later and restarted",
+    "reaccept_during_undo": "a request equal to the undone owner was once dropped after the undo "
     "(owner compared with ==, not identity)",
 }
 
@@ -252,9 +252,9 @@ def test_rule_scripts_identical(toy_dir: Path, name: str, expected: list[tuple[s
         assert machine.paused_ticks > 60
 
 
-@pytest.mark.parametrize("name", sorted(TREE_BUGS))
-def test_known_tree_differences(toy_dir: Path, name: str) -> None:
-    """What Algorithm 1 does where the tree has a known bug; xfail while the tree differs."""
+@pytest.mark.parametrize("name", sorted(REGRESSIONS))
+def test_former_tree_differences_now_agree(toy_dir: Path, name: str) -> None:
+    """Cases where the tree once differed from Algorithm 1 (see REGRESSIONS): now identical."""
     script = toy_script(toy_dir, name)
     machine = run_baseline(script)
     if name == "none_cancel":
@@ -263,8 +263,7 @@ def test_known_tree_differences(toy_dir: Path, name: str) -> None:
         assert roles(machine)[-1] == ("pick_can", "target", "success")
         assert dict(machine.final)["right"] == "can"
     tree = run_dry(script)
-    if first_difference(tree, machine) is not None:
-        pytest.xfail(TREE_BUGS[name])
+    assert first_difference(tree, machine) is None, REGRESSIONS[name]
 
 
 def test_machine_modes_and_interface(toy_dir: Path) -> None:

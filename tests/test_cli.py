@@ -36,7 +36,8 @@ def test_tick_check_fails_with_exit_1_when_expect_does_not_hold(tmp_path: Path) 
 
 def test_tick_writes_log_and_json_summary(tmp_path: Path) -> None:
     log, summary = tmp_path / "run.jsonl", tmp_path / "summary.json"
-    argv = ["tick", str(SCRIPTS / "dining_demo.yaml"), "--dry", "--seconds", "5", "--log", str(log), "--json", str(summary)]
+    argv = ["tick", str(SCRIPTS / "dining_demo.yaml"), "--dry", "--seconds", "5"]
+    argv += ["--log", str(log), "--json", str(summary)]
     assert main([*argv, "--quiet"]) == 0
     assert len(log.read_text(encoding="utf-8").splitlines()) == 151
     assert json.loads(summary.read_text(encoding="utf-8"))["ticks"] == 151

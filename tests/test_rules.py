@@ -9,9 +9,10 @@ asserted within one tick of the prediction; end ticks relative to the observed s
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
-
 from conftest import (
     DryRun,
     Harness,
@@ -22,6 +23,7 @@ from conftest import (
     tick_of,
     timeout_ticks,
 )
+
 from rhino_bt.robots.h1 import GROUPS, idle_pose
 
 STABLE, INTERRUPT, CANCEL, COOLDOWN = 20, 30, 20, 30
@@ -245,6 +247,7 @@ def test_intentions_start_skills_the_gesture_may_stop(harness: Harness) -> None:
     r = run(harness, "  - {t: 1.0, intention: pointing_can, hold_s: 1.0}\n", 6)
     pick = r.run_of("pick_can")
     assert pick.result is not None and pick.result.value == "success"
+    assert pick.end_tick is not None
     during = r.log[pick.start_tick : pick.end_tick]
     assert all(rec["request"] == "pointing_can" and rec["skill"] == "pick_can" for rec in during)
     assert r.at(pick.end_tick - 1)["candidate"] == "idle"
@@ -387,8 +390,8 @@ def test_an_interruption_is_not_itself_interrupted(harness: Harness) -> None:
 
 def test_return_to_start_drives_back_to_the_saved_pose(harness: Harness) -> None:
     # get_plate (on_interrupt: return_to_start) from 51; pointing_can at tick 60 held 2 s
-    # interrupts it at 91; the return leaves the occupancy unchanged and ends at the pose
-    # measured when get_plate started; then pick_can starts on the same tick
+    # interrupts it at 91; the return leaves the occupancy unchanged, drives the left arm
+    # back toward the pose measured when get_plate started; then pick_can starts on its end tick
     r = run(
         harness,
         """\
@@ -402,22 +405,59 @@ def test_return_to_start_drives_back_to_the_saved_pose(harness: Harness) -> None
     back = [x for x in r.runs if x.role.value == "return_to_start"]
     assert len(back) == 1 and back[0].skill == "get_plate"
     ret = back[0]
+    assert ret.end_tick is not None and get.end_tick is not None
     assert near(get.end_tick, accept_tick(2.0, INTERRUPT))
     assert get.result is not None and get.result.value == "interrupted"
     assert ret.start_tick == get.end_tick and ret.result is not None and ret.result.value == "success"
     assert r.run_of("pick_can").start_tick == ret.end_tick
-    assert ret.end_tick is not None and get.end_tick is not None
-    # the pose moved away during get_plate and is driven back
+    arm = GROUPS["left_arm"].slice
     start_pose = r.measured[get.start_tick]
-    assert not np.allclose(r.measured[get.end_tick], start_pose, atol=1e-3)
-    assert np.allclose(r.commands[ret.end_tick].q, start_pose, atol=1e-9)
-    assert np.allclose(r.measured[ret.end_tick + 1], start_pose, atol=1e-6)
+    # the arm moved away during get_plate; every return command gets closer to the saved pose
+    distance = [float(np.abs(r.commands[k].q[arm] - start_pose[arm]).max())
+                for k in range(ret.start_tick, ret.end_tick)]
+    assert distance[0] > 0.1
+    assert all(b < a for a, b in pairwise(distance))
     for k in range(ret.start_tick, ret.end_tick):
-        assert r.at(k)["role"] == "return_to_start"
+        assert r.at(k)["role"] == "return_to_start" and r.at(k)["skill"] == "get_plate"
         assert r.commands[k].source == "get_plate"
     # occupancy unchanged by the interruption and the return; pick_can's success changes it
     changes = occupancy_changes(r.log)
     assert changes == [(r.run_of("pick_can").end_tick, {"left": "empty", "right": "can"})]
+
+
+def test_return_to_start_then_idle_reaches_the_saved_pose(harness: Harness) -> None:
+    # get_plate from 51, cancelled at 81 (cancel_frames): return to start, then idle
+    r = run(
+        harness,
+        """\
+  - {t: 1.0, intention: handing_plate, hold_s: 1.0}
+  - {t: 2.0, intention: cancel, hold_s: 1.0}
+""",
+        6,
+    )
+    assert r.skills == ["get_plate"]
+    ret = next(x for x in r.runs if x.role.value == "return_to_start")
+    assert ret.end_tick is not None
+    start_pose = r.measured[r.run_of("get_plate").start_tick]
+    assert np.allclose(r.measured[ret.end_tick + 1], start_pose, atol=1e-9)
+    assert r.summary.final == {"left": "empty", "right": "empty"}
+
+
+def test_return_to_start_reaches_the_saved_pose_before_the_next_skill(harness: Harness) -> None:
+    r = run(
+        harness,
+        """\
+  - {t: 1.0, intention: handing_plate, hold_s: 1.0}
+  - {t: 2.0, intention: pointing_can, hold_s: 2.0}
+""",
+        10,
+    )
+    arm = GROUPS["left_arm"].slice
+    start_pose = r.measured[r.run_of("get_plate").start_tick]
+    pick = r.run_of("pick_can")
+    assert pick.end_tick is not None
+    # pick_can moves the right arm only: the left arm should rest at the saved pose
+    assert np.allclose(r.measured[pick.start_tick + 10][arm], start_pose[arm], atol=1e-6)
 
 
 def test_finish_completes_the_skill_then_serves_the_new_intention(harness: Harness) -> None:
@@ -461,13 +501,6 @@ def test_none_completes_the_skill_and_drops_the_new_intention(harness: Harness) 
     assert r.summary.final == {"left": "empty", "right": "empty"}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: cancel under on_interrupt: none stops the skill at once (result "
-    "'interrupted', no undo) and the resolver restarts it on the next tick: "
-    "PlannerState._switch_to clears the plan for NONE, OccupancyResolver.tick then has an "
-    "empty plan and stops its child",
-)
 def test_cancel_under_none_lets_the_skill_complete(harness: Harness) -> None:
     # rule 4 -> rule 6 'none': stamp 51..128 completes; the cancel (accepted at 81) is dropped
     r = run(
@@ -479,7 +512,7 @@ def test_cancel_under_none_lets_the_skill_complete(harness: Harness) -> None:
         8,
     )
     stamp = r.run_of("stamp")
-    assert r.skills == ["stamp"]  # got: ['stamp', 'stamp'] (interrupted at 81, rerun 82..159)
+    assert r.skills == ["stamp"]  # (was ['stamp', 'stamp']: interrupted at 81, rerun 82..159)
     assert stamp.result is not None and stamp.result.value == "success"
     assert stamp.end_tick == stamp.start_tick + RUN
 
@@ -854,3 +887,48 @@ def test_intentions_are_read_during_the_pause(harness: Harness) -> None:
     pick = r.run_of("pick_can")
     assert pick.start_tick == last + 1
     assert r.accepted() == [(last + 1, "pointing_can")]
+
+
+# ------------------------------------------------------------------------------ rule 5 cases
+
+CASES = BASE.replace(
+    "  cancel: {cancel: true}\n",
+    """\
+  cancel: {cancel: true}
+  pointing_there:
+    - {when: {right: can}, skill: place_can}
+    - {when: {right: empty}, skill: wave}
+  resting: {skill: idle}
+""",
+)
+
+
+def test_case_is_chosen_from_the_state_the_interruption_leaves(harness: Harness) -> None:
+    # pick_can 51..; pointing_there at tick 60 held 2 s, accepted at 91 (count 30): the
+    # reverse will leave [empty, empty], so the case is wave (not place_can, although
+    # pick_can was about to bring the can)
+    r = harness.run(
+        CASES,
+        """\
+  - {t: 1.0, intention: pointing_can, hold_s: 1.0}
+  - {t: 2.0, intention: pointing_there, hold_s: 4.0}
+""",
+        duration_s=10,
+    )
+    assert r.skills == ["pick_can", "place_can", "wave"]
+    assert r.run_of("wave").start_tick == r.run_of("place_can").end_tick
+
+
+def test_intention_leading_to_idle_ends_a_motion(harness: Harness) -> None:
+    # wave from 51; resting from tick 60, candidate from 62, count 20 at 81: wave ends, idle
+    r = harness.run(
+        CASES,
+        """\
+  - {t: 1.0, intention: waving, hold_s: 1.0}
+  - {t: 2.0, intention: resting, hold_s: 1.5}
+""",
+        duration_s=5,
+    )
+    wave = r.run_of("wave")
+    assert near(wave.end_tick, accept_tick(2.0, STABLE))
+    assert r.at(wave.end_tick)["skill"] == "idle"

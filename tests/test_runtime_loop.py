@@ -46,7 +46,8 @@ def _loop(clock: WallClock | SimClock, slow: set[int]) -> tuple[TickLoop, SlowBa
     script = load_script(DEMO)
     scenario = script.scenario
     tree = compile_tree(scenario, DryPolicies(H1))
-    backend = SlowBackend(H1, script, H1.idle_pose(initial_state(scenario).as_dict()), scenario.period_s, slow_ticks=slow)
+    q0 = H1.idle_pose(initial_state(scenario).as_dict())
+    backend = SlowBackend(H1, script, q0, scenario.period_s, slow_ticks=slow)
     source = ScriptIntentionSource(script, list(scenario.intentions))
     return TickLoop(tree, backend, source, clock), backend
 
@@ -76,7 +77,7 @@ def test_tick_log_has_one_object_per_tick_with_the_documented_fields(tmp_path: P
     records = read_log(log, drop_wall_clock=False)
     assert len(records) == summary.ticks == 361
     for record in records:
-        assert LOG_FIELDS <= set(record)
+        assert set(record) >= LOG_FIELDS
     assert [r["tick"] for r in records] == list(range(361))
     accepted = [r for r in records if r["accepted"]]
     assert accepted[0]["accepted"] == "pointing_can"  # the demo's first gesture

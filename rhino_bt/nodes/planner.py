@@ -228,14 +228,21 @@ class PlannerState:
         if name == current:
             self._decided_run = reading.run_id  # already being served: this run is spent
             return
-        if name == IDLE and (self.manipulation_running or self.plan_holds_manipulation):
+        idle = self.means_idle(name)
+        if idle and (self.manipulation_running or self.plan_holds_manipulation):
             return  # rule 3: the plan goes on; idle stays pending while the human idles
         self._decided_run = reading.run_id
-        self._accept(name)
+        self._accept(name, idle)
 
-    def _accept(self, name: str) -> None:
+    def means_idle(self, intention: str) -> bool:
+        """True for ``idle`` and for any intention whose every case leads to the idle skill."""
+        if intention == IDLE:
+            return True
+        return all(case.skill == IDLE for case in self.scenario.intentions[intention].cases)
+
+    def _accept(self, name: str, idle: bool) -> None:
         intention = self.scenario.intentions[name]
-        if name == IDLE or intention.is_cancel:
+        if idle or intention.is_cancel:
             self.accepted = name
             self._switch_to(None)
             return
@@ -283,9 +290,11 @@ class PlannerState:
             mode = self.skill(self.active.skill).on_interrupt
             if mode is OnInterrupt.NONE:  # cancel under a no-interrupt skill: it completes, then idle
                 self.unwind = Unwind(UnwindMode.FINISH, self.active.skill, None)
+                del self.plan[1:]
                 return
             kind = UnwindMode.FINISH if mode is OnInterrupt.FINISH else UnwindMode.UNDO
             self.unwind = Unwind(kind, self.active.skill, request)
+            del self.plan[1:]  # only the interrupted skill is left of the old plan
             return
         self.owner = request
         self.plan.clear()

@@ -107,11 +107,13 @@ class ReturnToStartPolicy:
     Args:
         profile: the robot profile (its speed limits set the pace).
         speed_fraction: the share of the speed limits used (a gentle return).
+        tolerance: how close (rad, every joint) the measured pose must come to count as there.
     """
 
-    def __init__(self, profile: RobotProfile, speed_fraction: float = 0.25) -> None:
+    def __init__(self, profile: RobotProfile, speed_fraction: float = 0.25, tolerance: float = 1e-3) -> None:
         self.profile = profile
         self.speed_fraction = speed_fraction
+        self.tolerance = tolerance
         self.goal: np.ndarray | None = None
         self._from = np.zeros(profile.n_joints)
         self._duration = 0.0
@@ -124,12 +126,16 @@ class ReturnToStartPolicy:
         self._duration = float(span.max()) if span.size else 0.0
 
     def step(self, inputs: PolicyInput) -> PolicyOutput:
-        """A straight line in joint space; progress is the share of the way done."""
+        """A straight line in joint space; progress is the share of the way the *measured*
+        pose has come, so the return ends when the arm is there, not when it was told to be."""
         goal = self.goal if self.goal is not None else self._from
-        if self._duration <= 0.0:
-            return PolicyOutput(goal.copy(), 1.0)
-        s = min(1.0, inputs.elapsed_s / self._duration)
-        return PolicyOutput(self._from + s * (goal - self._from), s)
+        s = 1.0 if self._duration <= 0.0 else min(1.0, inputs.elapsed_s / self._duration)
+        span = float(np.abs(goal - self._from).max()) if goal.size else 0.0
+        left = float(np.abs(goal - inputs.observation.robot.q).max()) if goal.size else 0.0
+        reached = 1.0 if span <= self.tolerance else max(0.0, 1.0 - left / span)
+        if left <= self.tolerance:
+            reached = 1.0
+        return PolicyOutput(self._from + s * (goal - self._from), min(s, reached))
 
 
 class DryPolicies:

@@ -7,6 +7,7 @@ Fields of every line:
   runs of the same script; see :data:`WALL_CLOCK_FIELDS`).
 - ``candidate``, ``count``: the debouncer's candidate and its consecutive count.
 - ``accepted``: the intention accepted on this tick, or null.
+- ``refused``: the intention refused (or dropped) on this tick, or null; the summary has why.
 - ``request``: the current request (the last accepted intention), or null.
 - ``skill``, ``skill_status``: the running skill and its status (``RUNNING`` ...), or null.
 - ``plan``: the skills still to run for the owner.

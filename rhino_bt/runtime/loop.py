@@ -147,6 +147,7 @@ class TickLoop:
             "candidate": candidate,
             "count": count,
             "accepted": planner.accepted if planner.tick == k else None,
+            "refused": next((r.intention for r in reversed(planner.refusals) if r.tick == k), None),
             "request": planner.request.intention if planner.request else None,
             "skill": active.skill if active else None,
             "skill_status": "RUNNING" if active else None,
