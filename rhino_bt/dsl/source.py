@@ -193,6 +193,14 @@ def compose_text(text: str, file: str) -> tuple[Node | None, list[Diagnostic]]:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "invalid YAML"
+        if "nesting depth" in problem:  # PyYAML >= 6.0.4 stops deep nesting in its scanner
+            return None, [
+                Diagnostic(
+                    yaml_mark(file, mark),
+                    f"nesting deeper than {MAX_DEPTH} levels",
+                    "a scenario never needs this much nesting",
+                )
+            ]
         hint = ""
         if exc.context and exc.problem:
             hint = exc.context
