@@ -100,6 +100,7 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     mode.add_argument("--robot", choices=("h1",), help="the real robot (not available yet)")
     p.add_argument("--script", metavar="FILE", help="an intention timeline to play against the scenario")
     p.add_argument("--seconds", type=float, metavar="S", help="how long to run (default: the script's duration_s)")
+    p.add_argument("--realtime", action="store_true", help="follow the wall clock (default: as fast as possible)")
     p.add_argument("--log", metavar="FILE.jsonl", help="write the JSON-lines tick log here")
     p.add_argument("--json", metavar="FILE", help="write the run summary as JSON here")
     p.add_argument("--check", action="store_true", help="exit 1 when the script's expect block does not hold")
@@ -180,7 +181,7 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         script = loaded
     else:
         script = script_for(loaded, args.seconds or 30.0)
-    summary = run_dry(script, seconds=args.seconds, log_path=args.log)
+    summary = run_dry(script, seconds=args.seconds, log_path=args.log, realtime=args.realtime)
     if not args.quiet:
         print(summary.format())
     if args.json:

@@ -136,13 +136,23 @@ def successors(scenario: Scenario, state: State, *, resolvable_only: bool) -> It
             yield skill, after
 
 
-def reachable_states(scenario: Scenario, start: State | None = None, *, resolvable_only: bool = False) -> set[State]:
+class StateSpaceTooLarge(ValueError):
+    """A scenario has more reachable states than a caller is willing to enumerate."""
+
+
+def reachable_states(
+    scenario: Scenario, start: State | None = None, *, resolvable_only: bool = False, limit: int | None = None
+) -> set[State]:
     """Every state some sequence of successful skills can lead to from ``start``.
 
     Args:
         scenario: the scenario.
         start: the starting state; the scenario's initial state when None.
         resolvable_only: follow only the skills the resolver may insert.
+        limit: give up once more states than this are found.
+
+    Raises:
+        StateSpaceTooLarge: past ``limit``.
     """
     origin = start if start is not None else initial_state(scenario)
     seen = {origin}
@@ -152,6 +162,8 @@ def reachable_states(scenario: Scenario, start: State | None = None, *, resolvab
         for _, after in successors(scenario, state, resolvable_only=resolvable_only):
             if after not in seen:
                 seen.add(after)
+                if limit is not None and len(seen) > limit:
+                    raise StateSpaceTooLarge(f"more than {limit} reachable states")
                 frontier.append(after)
     return seen
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -67,3 +68,10 @@ def test_every_command_help_teaches_by_example(command: str, capsys: pytest.Capt
 def test_sim_is_reported_as_not_available_yet(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["tick", str(SCRIPTS / "dining_demo.yaml"), "--sim"]) == 2
     assert "not available" in capsys.readouterr().err
+
+
+def test_realtime_follows_the_wall_clock(capsys: pytest.CaptureFixture[str]) -> None:
+    started = time.monotonic()
+    assert main(["tick", str(SCRIPTS / "dining_demo.yaml"), "--dry", "--realtime", "--seconds", "1"]) == 0
+    assert 0.9 <= time.monotonic() - started < 3.0  # 31 ticks on 33 ms deadlines
+    assert "31 ticks" in capsys.readouterr().out

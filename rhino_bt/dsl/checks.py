@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Set
 
 from rhino_bt.dsl.nodes import Reader
-from rhino_bt.occupancy import State, initial_state, successors
+from rhino_bt.occupancy import StateSpaceTooLarge, reachable_states
 from rhino_bt.scenario import HANDS, TOGGLE, Scenario, Skill
 
 MAX_STATES = 200_000
@@ -63,26 +63,11 @@ def _check_undo(r: Reader, forward: Skill, reverse: Skill) -> None:
             )
 
 
-def _reachable(scenario: Scenario) -> set[State] | None:
-    """States reachable from ``initial`` through any skill; None past :data:`MAX_STATES`."""
-    origin = initial_state(scenario)
-    seen = {origin}
-    frontier = [origin]
-    while frontier:
-        state = frontier.pop()
-        for _, after in successors(scenario, state, resolvable_only=False):
-            if after not in seen:
-                seen.add(after)
-                if len(seen) > MAX_STATES:
-                    return None
-                frontier.append(after)
-    return seen
-
-
 def _check_reachable(r: Reader, scenario: Scenario) -> None:
-    reachable = _reachable(scenario)
-    if reachable is None:
-        return
+    try:
+        reachable = reachable_states(scenario, limit=MAX_STATES)
+    except StateSpaceTooLarge:
+        return  # too many states to enumerate at load time: the warning is skipped
     for skill in scenario.skills.values():
         condition = skill.precondition
         if not condition or any(state.meets(condition) for state in reachable):

@@ -16,7 +16,7 @@ from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.base import PolicyFactory
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
-from rhino_bt.runtime.clock import SimClock
+from rhino_bt.runtime.clock import SimClock, WallClock
 from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.loop import Tickable, TickLoop
 from rhino_bt.runtime.summary import RunSummary
@@ -39,6 +39,7 @@ def run_dry(
     log_path: str | Path | None = None,
     build: Callable[[Scenario, PolicyFactory], Tickable] = _compile,
     wrap: Callable[[Tickable], Tickable] | None = None,
+    realtime: bool = False,
 ) -> RunSummary:
     """Run a script with the timed stand-in policies on the simulated clock.
 
@@ -52,6 +53,7 @@ def run_dry(
         build: makes what the loop drives from the scenario and the policies: the compiled
             tree by default (the bench passes its plain state machine).
         wrap: wraps what ``build`` made before the loop drives it (the bench's timer).
+        realtime: follow the wall clock (a demo to watch) instead of the simulated clock.
 
     Returns:
         The run's summary.
@@ -67,7 +69,8 @@ def run_dry(
     source = ScriptIntentionSource(script, list(scenario.intentions))
     log = TickLog(log_path) if log_path is not None else None
     try:
-        loop = TickLoop(tree, backend, source, SimClock(), log)
+        clock = WallClock() if realtime else SimClock()
+        loop = TickLoop(tree, backend, source, clock, log)
         return loop.run(seconds if seconds is not None else script.duration_s)
     finally:
         if log is not None:
