@@ -92,3 +92,11 @@ def test_summary_reports_runs_refusals_final_state_and_tick_times() -> None:
     assert all({"skill", "start_t", "end_t", "result"} <= set(run) for run in data["runs"])  # type: ignore[union-attr]
     text = summary.format()
     assert "pick_can" in text and "tick time: p50" in text
+
+
+def test_refusals_appear_in_the_tick_log_on_their_tick(tmp_path: Path) -> None:
+    log = tmp_path / "office.jsonl"
+    summary = run_dry(load_script(ROOT / "scenarios" / "scripts" / "office_demo.yaml"), log_path=log)
+    refused = [(r["tick"], r["refused"]) for r in read_log(log) if r["refused"]]
+    assert refused == [(r.tick, r.intention) for r in summary.refusals]
+    assert [name for _, name in refused] == ["pointing_cap", "handing_cap"]  # the demo's two refusals
