@@ -33,14 +33,46 @@ class RobotState:
 
 
 @dataclass(frozen=True)
+class HumanFeatures:
+    """What the perception stack reports of the human beyond the hand points (DESIGN §8).
+
+    All positions are in the robot's base frame (the pelvis), metres.
+
+    Args:
+        rotations_6d: 6D rotations (first two columns of the rotation matrix) of the
+            shoulders, elbows and wrists, in the order L shoulder, L elbow, L wrist, R shoulder,
+            R elbow, R wrist (6 x 6 = 36 values).
+        hand_joints: 6 finger joint angles per hand, left then right (12).
+        hand_xy: the x, y of the left and right wrist (2 x 2).
+        head_z: the height of the head.
+        nearest_object: per hand (left, right), the nearest scene object's name, or None.
+        nearest_distance: per hand, the distance to that object (m).
+        nearest_iou: per hand, the overlap (intersection over union) of the hand's and the
+            object's boxes in the robot's head-camera image, in [0, 1].
+    """
+
+    rotations_6d: np.ndarray
+    hand_joints: np.ndarray
+    hand_xy: np.ndarray
+    head_z: float
+    nearest_object: tuple[str | None, str | None]
+    nearest_distance: np.ndarray
+    nearest_iou: np.ndarray
+
+
+@dataclass(frozen=True)
 class HumanObservation:
     """What perception reports of the human this tick.
 
     Args:
-        hand_points: wrist and four finger points per hand (10 x 3, metres, robot base frame).
+        hand_points: wrist and four finger points per hand (10 x 3, metres, robot base frame),
+            left hand first.
+        features: the rest of the perception output, when the backend has it (the dry
+            stand-in human has none).
     """
 
     hand_points: np.ndarray
+    features: HumanFeatures | None = None
 
 
 @dataclass(frozen=True)
