@@ -4,6 +4,11 @@ Joint names, ranges and speed limits are from the H1 facts sheet (``reference/h1
 §2): per arm shoulder pitch/roll/yaw, elbow and wrist roll; per hand the six actuated Inspire
 joints; the head's yaw and pitch servos (not in any Unitree file: their ranges here are the
 project's choice for the TeleVision-style active head).
+
+Also defined here, because every consumer of the joint vector needs the same values: the
+position-servo gains and torque limits per joint (the simulator's actuators), and the names
+of the 14 safety key points of DESIGN §6 (seven per arm, left arm first), which the model
+file carries as sites and :mod:`rhino_bt.robots.kinematics` computes with pinocchio.
 """
 
 from __future__ import annotations
@@ -39,17 +44,21 @@ GROUPS = build_groups([("left_arm", 5), ("right_arm", 5), ("left_hand", 6), ("ri
 _LEFT_ARM_RANGE = [(-2.87, 2.87), (-0.34, 3.11), (-1.3, 4.45), (-1.25, 2.61), (-3.0543, 3.0543)]
 _RIGHT_ARM_RANGE = [(-2.87, 2.87), (-3.11, 0.34), (-4.45, 1.3), (-1.25, 2.61), (-3.0543, 3.0543)]
 _HAND_RANGE = [(-0.1, 1.3), (-0.1, 0.6), (0.0, 1.7), (0.0, 1.7), (0.0, 1.7), (0.0, 1.7)]
-_HEAD_RANGE = [(-1.0, 1.0), (-0.5, 0.8)]
+# Head pitch reaches down to 1.2 rad: the real H1's fixed D435 looks 0.89 rad down (FACTS §1,
+# d435 rpy), and the table top is that far below the camera.
+_HEAD_RANGE = [(-1.0, 1.0), (-0.5, 1.2)]
 _RANGES = _LEFT_ARM_RANGE + _RIGHT_ARM_RANGE + _HAND_RANGE + _HAND_RANGE + _HEAD_RANGE
 
 _ARM_VEL = [9.0, 9.0, 20.0, 20.0, 12.0]
 _VELOCITY = np.array(_ARM_VEL + _ARM_VEL + [0.5] * 12 + [3.0, 3.0])
 
-# Arms hang forward-bent, elbows at 90 degrees: the pose the released code idles in.
+# Arms at rest. NB: at q = 0 the H1's forearm already points forward (elbow bent 90 degrees,
+# FACTS §2: the hand base at x 0.282 in the pelvis frame); elbow +1.57 hangs the forearm down.
 _ARM_REST = np.array([0.0, 0.0, 0.0, 1.57, 0.0])
 _HAND_OPEN = np.zeros(6)
 _HAND_HOLDING = np.array([0.6, 0.3, 1.0, 1.0, 1.0, 1.0])
-_HEAD_DOWN = np.array([0.0, 0.35])
+# The head looks down at the table, as the real robot's fixed D435 does (0.89 rad, FACTS §1).
+_HEAD_DOWN = np.array([0.0, 0.9])
 
 
 def idle_pose(hands: Mapping[str, str]) -> np.ndarray:
@@ -58,6 +67,42 @@ def idle_pose(hands: Mapping[str, str]) -> np.ndarray:
     right = _HAND_OPEN if hands.get("right", EMPTY) == EMPTY else _HAND_HOLDING
     return np.concatenate([_ARM_REST, _ARM_REST, left, right, _HEAD_DOWN])
 
+
+# Position-servo gains per joint (Nm/rad, Nm s/rad) and torque limits (Nm, FACTS §2 efforts).
+# Arms: kp 120, kd 6, as the released RHINO code commands them. Inspire fingers: effort 1 Nm,
+# gains that close a finger in about 0.1 s. Head: two Dynamixel-class servos (about 4 Nm).
+_ARM_KP = [120.0] * 5
+_ARM_KD = [6.0] * 5
+_ARM_EFFORT = [40.0, 40.0, 18.0, 18.0, 6.0]
+_HAND_KP = [2.0] * 6
+_HAND_KD = [0.05] * 6
+_HAND_EFFORT = [1.0] * 6
+_HEAD_KP = [10.0, 10.0]
+_HEAD_KD = [0.5, 0.5]
+_HEAD_EFFORT = [4.0, 4.0]
+
+KP: np.ndarray = np.array(_ARM_KP * 2 + _HAND_KP * 2 + _HEAD_KP)
+"""Position gain of each joint's servo, in :data:`JOINT_NAMES` order (Nm/rad)."""
+KD: np.ndarray = np.array(_ARM_KD * 2 + _HAND_KD * 2 + _HEAD_KD)
+"""Velocity gain of each joint's servo (Nm s/rad)."""
+EFFORT: np.ndarray = np.array(_ARM_EFFORT * 2 + _HAND_EFFORT * 2 + _HEAD_EFFORT)
+"""Torque limit of each joint (Nm): FACTS §2 efforts; the head's is the project's choice."""
+
+KEY_POINT_KINDS: tuple[str, ...] = (
+    "shoulder_pitch",
+    "shoulder_yaw",
+    "elbow",
+    "wrist",
+    "upper_arm_mid",
+    "forearm_mid",
+    "forearm_third",
+)
+"""The seven key points per arm (DESIGN §6): the shoulder pitch, shoulder yaw, elbow and wrist
+joint origins; the midpoints shoulder yaw-elbow and elbow-wrist; the point one third of the way
+from the elbow to the wrist."""
+
+KEY_POINT_NAMES: tuple[str, ...] = tuple(f"{side}_kp_{kind}" for side in ("left", "right") for kind in KEY_POINT_KINDS)
+"""The 14 key points, left arm first; also the names of the model's sites at them."""
 
 H1 = RobotProfile(
     name="h1",

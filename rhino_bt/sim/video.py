@@ -1,0 +1,182 @@
+"""Videos of simulated runs: the robot's head camera and a third-person view, side by side.
+
+Each tick of a ``--sim --video`` run adds one frame (30 fps at 30 Hz): the left half is what
+the robot's head camera (``head_rgb``) sees, the right half the ``overview`` camera, and a band
+at the bottom says the debounced intention, the active skill, the occupancy and the safety
+state.
+
+Rendering is MuJoCo's offscreen OpenGL (``MUJOCO_GL=egl`` headless). Without a GPU that is a
+software rasteriser, for which shadows, reflections and the skybox are the expensive parts:
+they are switched off, which takes two 320 x 240 views from about 80 ms to a few ms a frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+
+import cv2
+import mujoco
+import numpy as np
+
+from rhino_bt.errors import RhinoError
+
+_BAND_PX = 44
+_SLOW_FLAGS = (
+    mujoco.mjtRndFlag.mjRND_SHADOW,
+    mujoco.mjtRndFlag.mjRND_REFLECTION,
+    mujoco.mjtRndFlag.mjRND_SKYBOX,
+    mujoco.mjtRndFlag.mjRND_HAZE,
+)
+
+
+class VideoError(RhinoError):
+    """A video cannot be written (no OpenGL, an unwritable path, a missing camera)."""
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """The text written on one frame."""
+
+    intention: str
+    skill: str
+    occupancy: str
+    safety: str
+    unsafe: bool
+    t: float
+
+
+class SideBySideRenderer:
+    """Renders several cameras of one model into one image, left to right.
+
+    Args:
+        model: the MuJoCo model.
+        cameras: camera names, left to right.
+        width, height: the size of each view in pixels.
+
+    Raises:
+        VideoError: for an unknown camera, or when no OpenGL context can be made.
+    """
+
+    def __init__(self, model: mujoco.MjModel, cameras: Sequence[str], width: int = 320, height: int = 240) -> None:
+        self.model = model
+        self.width, self.height = width, height
+        self.camera_ids = []
+        for name in cameras:
+            cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+            if cid < 0:
+                raise VideoError(f"the model has no camera '{name}'")
+            self.camera_ids.append(cid)
+        total = width * len(cameras)
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, total)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        try:
+            from mujoco.gl_context import GLContext
+
+            self._gl = GLContext(total, height)
+            self._gl.make_current()
+        except Exception as exc:  # OpenGL setups fail in many ways; all mean "no video here"
+            raise VideoError(f"no OpenGL context for rendering ({exc}); set MUJOCO_GL=egl or osmesa") from exc
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
+        self._scene = mujoco.MjvScene(model, maxgeom=4000)
+        self._option = mujoco.MjvOption()
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._rgb = np.zeros((height, total, 3), dtype=np.uint8)
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """One image of every camera side by side (RGB, height x (width * n) x 3)."""
+        self._gl.make_current()
+        for i, cid in enumerate(self.camera_ids):
+            self._camera.fixedcamid = cid
+            mujoco.mjv_updateScene(
+                self.model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
+            )
+            for flag in _SLOW_FLAGS:
+                self._scene.flags[flag] = 0
+            viewport = mujoco.MjrRect(i * self.width, 0, self.width, self.height)
+            mujoco.mjr_render(viewport, self._scene, self._context)
+        mujoco.mjr_readPixels(self._rgb, None, mujoco.MjrRect(0, 0, self._rgb.shape[1], self.height), self._context)
+        return np.flipud(self._rgb)
+
+    def close(self) -> None:
+        """Free the OpenGL context."""
+        self._context.free()
+        self._gl.free()
+
+
+def draw_overlay(image: np.ndarray, overlay: Overlay) -> np.ndarray:
+    """The image with a text band below it (BGR, ready for the video writer)."""
+    height, width = image.shape[:2]
+    frame = np.zeros((height + _BAND_PX, width, 3), dtype=np.uint8)
+    frame[:height] = image[:, :, ::-1]
+    colour = (60, 60, 230) if overlay.unsafe else (90, 200, 90)
+    frame[height:] = (32, 32, 32)
+    cv2.rectangle(frame, (0, height), (6, height + _BAND_PX), colour, thickness=-1)
+    line1 = f"t {overlay.t:6.2f}s  intention: {overlay.intention}  skill: {overlay.skill}"
+    line2 = f"hands {overlay.occupancy}  safety: {overlay.safety}"
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    cv2.putText(frame, line1, (12, height + 18), font, 0.45, (235, 235, 235), 1, cv2.LINE_AA)
+    cv2.putText(frame, line2, (12, height + 37), font, 0.45, colour, 1, cv2.LINE_AA)
+    return frame
+
+
+class VideoRecorder:
+    """Writes a run's frames to an MP4 file at a fixed frame rate.
+
+    Args:
+        path: the ``.mp4`` file to write (its folder is created).
+        model: the MuJoCo model to render.
+        fps: frames per second (the tick rate).
+        cameras: the cameras, left to right.
+        width, height: the size of each view.
+
+    Raises:
+        VideoError: when the file cannot be opened or rendering is not available.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        model: mujoco.MjModel,
+        *,
+        fps: float = 30.0,
+        cameras: Sequence[str] = ("head_rgb", "overview"),
+        width: int = 320,
+        height: int = 240,
+    ) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.renderer = SideBySideRenderer(model, cameras, width, height)
+        size = (width * len(cameras), height + _BAND_PX)
+        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), fps, size)
+        if not self._writer.isOpened():
+            self.renderer.close()
+            raise VideoError(f"cannot write a video to {self.path}")
+        self.frames = 0
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        """(width, height) of each frame, the text band included."""
+        return (self.renderer.width * len(self.renderer.camera_ids), self.renderer.height + _BAND_PX)
+
+    def add(self, data: mujoco.MjData, overlay: Overlay) -> None:
+        """Render the scene as it is now and append the frame."""
+        self._writer.write(draw_overlay(self.renderer.render(data), overlay))
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the file (nothing is lost on an error: frames so far are kept)."""
+        self._writer.release()
+        self.renderer.close()
+
+    def __enter__(self) -> VideoRecorder:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
