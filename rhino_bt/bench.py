@@ -380,3 +380,108 @@ def bench_command(args: argparse.Namespace) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(figures.as_dict(), indent=2) + "\n", encoding="utf-8")
     return 0 if figures.identical else 1
+
+
+@dataclass(frozen=True)
+class SimSpeed:
+    """How fast ``--sim`` runs against real time.
+
+    Args:
+        script: the script run.
+        headless_s: simulated seconds of the headless run.
+        headless_wall_s: wall-clock seconds it took.
+        video_s: simulated seconds of the run with ``--video``.
+        video_wall_s: wall-clock seconds it took.
+        skills_match: whether the headless run's skills are the script's ``expect.skills``.
+    """
+
+    script: str
+    headless_s: float
+    headless_wall_s: float
+    video_s: float
+    video_wall_s: float
+    skills_match: bool | None
+
+    @property
+    def headless_factor(self) -> float:
+        """Simulated seconds per wall-clock second, headless."""
+        return self.headless_s / self.headless_wall_s
+
+    @property
+    def video_factor(self) -> float:
+        """Simulated seconds per wall-clock second, writing the video."""
+        return self.video_s / self.video_wall_s
+
+    def as_dict(self) -> dict[str, object]:
+        """The figures as JSON-ready data."""
+        return {
+            "script": self.script,
+            "headless": {"sim_s": self.headless_s, "wall_s": round(self.headless_wall_s, 3),
+                         "x_real_time": round(self.headless_factor, 2)},
+            "video": {"sim_s": self.video_s, "wall_s": round(self.video_wall_s, 3),
+                      "x_real_time": round(self.video_factor, 2)},
+            "skills_match_expect": self.skills_match,
+        }
+
+
+def measure_sim(script_path: str, video_seconds: float = 20.0) -> SimSpeed:
+    """Time the simulation headless over the whole script, and with a video over its start.
+
+    Args:
+        script_path: the script.
+        video_seconds: how much of the script to run with ``--video``.
+
+    Returns:
+        The figures.
+    """
+    import tempfile
+
+    from rhino_bt.runtime.session import SimOptions, run_sim
+
+    script = dsl.load_script(script_path)
+    print("sim: headless run ...", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    summary = run_sim(script)
+    headless_wall = time.perf_counter() - start
+    expect = script.expect
+    match = None if expect is None or expect.skills is None else list(expect.skills) == summary.skills_started
+    print("sim: run with --video ...", file=sys.stderr, flush=True)
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        shown = run_sim(script, seconds=video_seconds, options=SimOptions(video=Path(folder) / "bench.mp4"))
+        video_wall = time.perf_counter() - start
+    return SimSpeed(script_path, summary.duration_s, headless_wall, shown.duration_s, video_wall, match)
+
+
+def format_sim(speed: SimSpeed) -> str:
+    """The simulation figures as a table with the targets."""
+
+    def verdict(ok: bool) -> str:
+        return "PASS" if ok else "MISS"
+
+    rows = [
+        f"rhino-bt bench --sim: {speed.script}",
+        f"  headless   {speed.headless_s:7.1f} sim s in {speed.headless_wall_s:6.1f} s   "
+        f"{speed.headless_factor:5.1f}x real time  >= 5x  {verdict(speed.headless_factor >= 5)}",
+        f"  --video    {speed.video_s:7.1f} sim s in {speed.video_wall_s:6.1f} s   "
+        f"{speed.video_factor:5.1f}x real time  >= 1x  {verdict(speed.video_factor >= 1)}",
+    ]
+    if speed.skills_match is not None:
+        rows.append(f"skills match the script's expect: {'yes' if speed.skills_match else 'no'}")
+    return "\n".join(rows)
+
+
+def bench_sim_command(args: argparse.Namespace) -> int:
+    """``rhino-bt bench --sim``: how fast the simulation runs, headless and with a video.
+
+    Args:
+        args: ``script``, ``json``.
+
+    Returns:
+        0, or 1 when the headless run's skills differ from the script's expectation.
+    """
+    speed = measure_sim(args.script)
+    print(format_sim(speed))
+    if args.json:
+        Path(args.json).write_text(json.dumps(speed.as_dict(), indent=2) + "\n", encoding="utf-8")
+    return 1 if speed.skills_match is False else 0

@@ -26,6 +26,13 @@ examples:
       tick the bare scenario for 10 s with an idle human
   rhino-bt tick scenarios/dining.yaml --dry --script my_timeline.yaml --log run.jsonl
       play another timeline against the scenario and keep the JSON-lines tick log
+  rhino-bt tick --sim
+      the dining demo in the MuJoCo simulation (H1 upper body, scripted leader human),
+      headless, as fast as the machine goes; prints the summary
+  rhino-bt tick scenarios/scripts/office_demo.yaml --sim --check --video office.mp4
+      the office demo in simulation, checked, with a video (head camera | third person)
+  rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --layout 3 --person 11 --ood
+      another table layout, another simulated person, the out-of-distribution scene
 """
 
 _VALIDATE_EPILOG = """\
@@ -49,6 +56,7 @@ _BENCH_EPILOG = """\
 examples:
   rhino-bt bench                 # dining tree vs the plain state machine, compile time
   rhino-bt bench --json out.json # the same figures, saved
+  rhino-bt bench --sim           # the simulation against real time, headless and with --video
 """
 
 
@@ -96,12 +104,22 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("target", nargs="?", metavar="SCENARIO|SCRIPT", help="a scenario or script file")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--dry", action="store_true", help="timed stand-in policies, kinematic stand-in robot")
-    mode.add_argument("--sim", action="store_true", help="the MuJoCo simulation (not available yet)")
+    mode.add_argument("--sim", action="store_true", help="the MuJoCo simulation with the scripted leader human")
     mode.add_argument("--robot", choices=("h1",), help="the real robot (not available yet)")
     p.add_argument("--script", metavar="FILE", help="an intention timeline to play against the scenario")
     p.add_argument("--seconds", type=float, metavar="S", help="how long to run (default: the script's duration_s)")
     p.add_argument("--realtime", action="store_true", help="follow the wall clock (default: as fast as possible)")
     p.add_argument("--log", metavar="FILE.jsonl", help="write the JSON-lines tick log here")
+    sim = p.add_argument_group("simulation (--sim)")
+    sim.add_argument(
+        "--intention", choices=("oracle",), default="oracle",
+        help="where intentions come from: oracle = the script's ground truth through the debouncer",
+    )
+    sim.add_argument("--layout", type=int, default=0, metavar="N", help="seed of the table layout (default: 0)")
+    sim.add_argument("--person", type=int, metavar="N", help="seed of the simulated person (default: the script's)")
+    sim.add_argument("--ood", action="store_true", help="the out-of-distribution scene (colours, clothing, clutter)")
+    sim.add_argument("--video", metavar="FILE.mp4", help="write a video: head camera and third person, 30 fps")
+    sim.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (needs a display)")
     p.add_argument("--json", metavar="FILE", help="write the run summary as JSON here")
     p.add_argument("--check", action="store_true", help="exit 1 when the script's expect block does not hold")
     p.add_argument("--quiet", action="store_true", help="print only problems")
@@ -123,6 +141,7 @@ def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--script", metavar="FILE", default=str(DEMO_SCRIPT), help="the script to drive both with")
     p.add_argument("--repeat", type=int, default=3, help="how many runs of each (default: 3)")
     p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    p.add_argument("--sim", action="store_true", help="instead: how fast --sim runs, headless and with --video")
     p.set_defaults(handler=_cmd_bench)
 
 
@@ -158,9 +177,9 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from rhino_bt.bench import bench_command
+    from rhino_bt.bench import bench_command, bench_sim_command
 
-    status: int = bench_command(args)
+    status: int = bench_sim_command(args) if args.sim else bench_command(args)
     return status
 
 
@@ -169,9 +188,11 @@ def _cmd_tick(args: argparse.Namespace) -> int:
     from rhino_bt.runtime.session import run_dry, script_for
     from rhino_bt.scenario import Script
 
-    if args.sim or args.robot:
-        backend = "--sim" if args.sim else "--robot h1"
-        print(f"rhino-bt tick: {backend} is not available in this version; use --dry", file=sys.stderr)
+    if args.robot:
+        print("rhino-bt tick: --robot h1 is not available in this version; use --dry or --sim", file=sys.stderr)
+        return 2
+    if not args.sim and (args.video or args.viewer or args.ood or args.person is not None or args.layout):
+        print("rhino-bt tick: --video, --viewer, --layout, --person and --ood go with --sim", file=sys.stderr)
         return 2
     target = args.target or str(DEMO_SCRIPT)
     loaded = dsl.load(target)
@@ -181,7 +202,18 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         script = loaded
     else:
         script = script_for(loaded, args.seconds or 30.0)
-    summary = run_dry(script, seconds=args.seconds, log_path=args.log, realtime=args.realtime)
+    if args.sim:
+        from rhino_bt.runtime.session import SimOptions, run_sim
+
+        options = SimOptions(
+            layout=args.layout, person=args.person, ood=args.ood, video=args.video,
+            realtime=args.realtime or args.viewer, viewer=args.viewer,
+        )
+        summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
+        if args.video and not args.quiet:
+            print(f"video: {args.video}")
+    else:
+        summary = run_dry(script, seconds=args.seconds, log_path=args.log, realtime=args.realtime)
     if not args.quiet:
         print(summary.format())
     if args.json:

@@ -13,6 +13,11 @@ The timing model the tests derive their expectations from (DESIGN §4, 30 Hz):
 
 from __future__ import annotations
 
+import os
+
+# MuJoCo fixes its OpenGL platform on first import: headless rendering for every test.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field

@@ -1,16 +1,25 @@
 """Putting a run together: scenario or script, backend, policies, clock, log.
 
-``rhino-bt tick`` and the tests go through :func:`run_dry`; the simulation and the real robot
-add their own ``run_*`` beside it as they come.
+``rhino-bt tick`` and the tests go through :func:`run_dry` (timed stand-ins, no physics) or
+:func:`run_sim` (the MuJoCo world with the leader human); the real robot adds its own
+``run_*`` beside them. The simulation's modules (MuJoCo, pinocchio, OpenCV) are imported only
+by :func:`run_sim`.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from rhino_bt.backends.base import HumanObservation
 from rhino_bt.backends.dry import DryBackend
 from rhino_bt.compile import compile_tree
+from rhino_bt.errors import RhinoError
 from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.base import PolicyFactory
@@ -21,6 +30,10 @@ from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.loop import Tickable, TickLoop
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import OutcomeEvent, Scenario, Script
+
+if TYPE_CHECKING:
+    from rhino_bt.sim.human import LeaderHuman
+    from rhino_bt.sim.video import Overlay
 
 
 def script_for(scenario: Scenario, seconds: float) -> Script:
@@ -76,3 +89,156 @@ def run_dry(
         if log is not None:
             log.close()
         backend.close()
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """How a ``--sim`` run is set up.
+
+    Args:
+        layout: the seed of the world's random layout.
+        person: the seed of the simulated person; the script's ``people.seed`` when None.
+        ood: the out-of-distribution variant of the world.
+        video: write a video of the run here (MP4), or None.
+        realtime: follow the wall clock instead of running as fast as possible.
+        viewer: show the run in MuJoCo's interactive viewer (needs a display).
+    """
+
+    layout: int = 0
+    person: int | None = None
+    ood: bool = False
+    video: str | Path | None = None
+    realtime: bool = False
+    viewer: bool = False
+
+
+def _overlay_of(record: dict[str, object]) -> Overlay:
+    from rhino_bt.sim.video import Overlay
+
+    occupancy = record["occupancy"]
+    hands = "[" + ", ".join(str(v) for v in occupancy.values()) + "]" if isinstance(occupancy, dict) else ""
+    state = record["state"]
+    if isinstance(state, dict) and state:
+        hands += " " + " ".join(f"{k}={v}" for k, v in state.items())
+    distance = record["min_dist_m"]
+    shown = "no human" if distance is None else f"{distance:.2f} m"
+    unsafe = bool(record["unsafe"])
+    return Overlay(
+        intention=str(record["candidate"]),
+        skill=str(record["skill"] or "idle"),
+        occupancy=hands,
+        safety=("UNSAFE: holding, " if unsafe else "safe, ") + f"nearest hand {shown}",
+        unsafe=unsafe,
+        t=float(record["t"]),  # type: ignore[arg-type]
+    )
+
+
+def run_sim(
+    script: Script,
+    *,
+    seconds: float | None = None,
+    log_path: str | Path | None = None,
+    options: SimOptions | None = None,
+) -> RunSummary:
+    """Run a script in the MuJoCo world with the scripted leader human.
+
+    The intention source is the *oracle*: the script's ground truth through the debouncer.
+    Skills run the ``--sim`` stand-in policies until experts exist
+    (:class:`rhino_bt.sim.standin.SimStandInPolicies`).
+
+    Args:
+        script: the script to play.
+        seconds: how long to run; the script's ``duration_s`` when None.
+        log_path: where to write the JSON-lines tick log, or None.
+        options: world, person, video and clock settings.
+
+    Returns:
+        The run's summary.
+    """
+    from rhino_bt.backends.mujoco_sim import MujocoSimBackend
+    from rhino_bt.robots.kinematics import H1Kinematics
+    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.perception import SCENARIO_OBJECTS
+    from rhino_bt.sim.standin import SimStandInPolicies
+    from rhino_bt.sim.video import VideoRecorder
+    from rhino_bt.sim.world import build_world
+
+    opts = options or SimOptions()
+    scenario = script.scenario
+    profile = PROFILES[scenario.robot]
+    person = Person.sample(script.people.seed if opts.person is None else opts.person)
+    world = build_world(scenario.world, seed=opts.layout, ood=opts.ood, person=person)
+    world.set_robot_q(profile.idle_pose(initial_state(scenario).as_dict()))
+    kinematics = H1Kinematics()
+    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
+    wrist = world.model.site("right_kp_wrist").id
+    objects = [name for name in SCENARIO_OBJECTS.get(scenario.world, ()) if name in world.objects]
+    human = LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        script,
+        scenario.id,
+        robot_point_fn=lambda: world.data.site_xpos[wrist].copy(),
+        base_pos=tuple(pelvis),
+    )
+    sensor = _HumanSensor(human, objects, pelvis)
+    backend = MujocoSimBackend(world, profile, kinematics, sensor, scenario.period_s)
+    outcomes = ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent))
+    tree = compile_tree(scenario, SimStandInPolicies(world, kinematics, profile, outcomes))
+    source = ScriptIntentionSource(script, list(scenario.intentions))
+    log = TickLog(log_path) if log_path is not None else None
+    viewer = open_viewer(world.model, world.data) if opts.viewer else None
+    video = VideoRecorder(opts.video, world.model, fps=scenario.rate_hz) if opts.video is not None else None
+
+    def on_tick(record: dict[str, object]) -> None:
+        if video is not None:
+            video.add(world.data, _overlay_of(record))
+        if viewer is not None:
+            viewer.sync()
+
+    watching = video is not None or viewer is not None
+    try:
+        clock = WallClock() if opts.realtime else SimClock()
+        loop = TickLoop(tree, backend, source, clock, log, on_tick if watching else None)
+        return loop.run(seconds if seconds is not None else script.duration_s)
+    finally:
+        if viewer is not None:
+            viewer.close()
+        if video is not None:
+            video.close()
+        if log is not None:
+            log.close()
+        backend.close()
+
+
+class ViewerError(RhinoError):
+    """The interactive viewer cannot open (no display)."""
+
+
+def open_viewer(model: Any, data: Any) -> Any:
+    """MuJoCo's passive viewer on the run's model and data.
+
+    Raises:
+        ViewerError: when there is no display to show it on.
+    """
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise ViewerError("--viewer needs a display (none is set); use --video FILE.mp4 to watch a run headless")
+    import mujoco.viewer
+
+    return mujoco.viewer.launch_passive(model, data)
+
+
+class _HumanSensor:
+    """The leader human as the backend sees it: posed by time, observed by the head camera."""
+
+    def __init__(self, human: LeaderHuman, objects: list[str], base_pos: np.ndarray) -> None:
+        self.human = human
+        self.objects = objects
+        self.base_pos = tuple(float(v) for v in base_pos)
+
+    def step(self, t: float) -> None:
+        self.human.step(t)
+
+    def observe(self, t: float) -> HumanObservation | None:
+        return self.human.observe(camera="head_rgb", objects=self.objects, base_pos=self.base_pos)

@@ -6,8 +6,10 @@ at the bottom says the debounced intention, the active skill, the occupancy and 
 state.
 
 Rendering is MuJoCo's offscreen OpenGL (``MUJOCO_GL=egl`` headless). Without a GPU that is a
-software rasteriser, for which shadows, reflections and the skybox are the expensive parts:
-they are switched off, which takes two 320 x 240 views from about 80 ms to a few ms a frame.
+software rasteriser, whose cost is the number of triangles and fragments, not the image size:
+shadows, reflections, the skybox and multisampling are switched off and curved geoms are drawn
+with fewer facets (:data:`VIDEO_QUALITY`). On this 2-core machine that takes the two views of a
+world with the human from about 80 ms to about 14 ms a frame, so a video run keeps real time.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ import numpy as np
 from rhino_bt.errors import RhinoError
 
 _BAND_PX = 44
+VIDEO_QUALITY = {"offsamples": 0, "numslices": 16, "numstacks": 10, "numquads": 2}
+"""The model's visual quality settings for videos (MuJoCo's defaults: 4, 28, 16, 4)."""
 _SLOW_FLAGS = (
     mujoco.mjtRndFlag.mjRND_SHADOW,
     mujoco.mjtRndFlag.mjRND_REFLECTION,
@@ -70,6 +74,8 @@ class SideBySideRenderer:
                 raise VideoError(f"the model has no camera '{name}'")
             self.camera_ids.append(cid)
         total = width * len(cameras)
+        for key, value in VIDEO_QUALITY.items():
+            setattr(model.vis.quality, key, value)
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, total)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         try:
@@ -77,9 +83,12 @@ class SideBySideRenderer:
 
             self._gl = GLContext(total, height)
             self._gl.make_current()
+            self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
         except Exception as exc:  # OpenGL setups fail in many ways; all mean "no video here"
-            raise VideoError(f"no OpenGL context for rendering ({exc}); set MUJOCO_GL=egl or osmesa") from exc
-        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+            raise VideoError(
+                f"no OpenGL context for rendering ({exc}); headless machines need MUJOCO_GL=egl "
+                "(or osmesa) set before MuJoCo is first imported"
+            ) from exc
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
         self._scene = mujoco.MjvScene(model, maxgeom=4000)
         self._option = mujoco.MjvOption()

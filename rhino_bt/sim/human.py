@@ -1,0 +1,859 @@
+"""The simulated leader human: people, their body in the MuJoCo world, and the scripted leader.
+
+RHINO's robot follows a human *leader* who shows intentions with gestures (paper §III). In the
+simulation the leader is a kinematic upper body across the table from the robot:
+
+- A :class:`Person` is a body size (height scale, shoulder width, arm length) and a gesture
+  style (speed, amplitude, timing noise) plus clothing and skin colours. ``Person.sample(seed)``
+  gives a seeded person; seeds 0-3 are the hand-made presets :data:`PEOPLE`, which span the
+  ranges; any other seed is a held-out person drawn from the same ranges.
+- :func:`add_human` adds that body to a world's :class:`mujoco.MjSpec`: torso, head, two arms
+  (shoulder 3 DoF, elbow, wrist 3 DoF) and hands with the robot hand's 6 finger joints, all of
+  primitive geoms, every body named ``human_*``. Each segment is a *mocap* body: the human is
+  moved by writing ``data.mocap_pos`` / ``data.mocap_quat`` from this module's own forward
+  kinematics (:func:`rhino_bt.sim.gestures.forward`), so the physics never moves it, it adds no
+  degrees of freedom to ``qpos``, and its joints are virtual (the :class:`~gestures.Pose`).
+  Its geoms have ``contype = conaffinity = 0``: it collides with nothing, robot included (the
+  safety supervisor keeps the robot away; ``collide_hands=True`` lets the hands push objects
+  and the robot, as kinematic bodies that nothing pushes back).
+- :class:`LeaderHuman` plays a script: ``step(t)`` poses the human at time ``t``: idle
+  (breathing, sway), the gesture of each intention event during ``[t, t + hold_s)`` with a
+  smooth onset and offset inside that window, a hand reaching to a robot point during
+  ``hand_near_s`` events; ``observe()`` returns None during ``perception_lost_s`` events and
+  otherwise the :class:`~rhino_bt.backends.base.HumanObservation` of
+  :mod:`rhino_bt.sim.perception`.
+
+Objects the human holds (a stand-in: the next issue replaces it by a grasp constraint):
+``attach(name, hand)`` makes an object's free joint follow the hand, resting on the palm, its
+thinnest axis along the palm normal; its velocity is zeroed and its gravity compensated while
+held, and ``release(name)`` hands it back to the physics. A handing gesture (``handing_plate``,
+``handing_cap``, ``handing_file``) attaches its object at the gesture's start when the object
+is *with the human*: already held, or within the gesture hand's reach; otherwise the hand is
+mimed empty. After such a gesture the human keeps offering the object, arm out, until it is
+released (the robot took it) or ``offer_timeout_s`` passed.
+
+Call order in a world's tick: physics first (``mj_step``), then ``human.step(t)``, which writes
+the poses and runs ``mj_kinematics`` and ``mj_camlight`` so that ``data`` (sites, boxes, the
+camera) is current for ``observe()`` and rendering. Calling it before the physics also works:
+mocap bodies keep their pose through ``mj_step``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from rhino_bt.backends.base import HumanObservation
+from rhino_bt.scenario import HandNearEvent, IntentionEvent, PerceptionLostEvent, Script, TimelineEvent
+from rhino_bt.sim import gestures as G
+from rhino_bt.sim.perception import DEFAULT_IMAGE_SIZE, SCENARIO_OBJECTS, HumanSensor, body_local_box
+
+Rgba = tuple[float, float, float, float]
+
+CLOTHING: tuple[Rgba, ...] = (
+    (0.20, 0.30, 0.55, 1.0),
+    (0.25, 0.45, 0.30, 1.0),
+    (0.35, 0.35, 0.38, 1.0),
+    (0.15, 0.15, 0.20, 1.0),
+    (0.55, 0.50, 0.42, 1.0),
+    (0.30, 0.50, 0.60, 1.0),
+)
+"""In-distribution clothing colours (blues, greens, greys, beige)."""
+
+OOD_CLOTHING: tuple[Rgba, ...] = (
+    (0.85, 0.15, 0.10, 1.0),
+    (0.95, 0.60, 0.05, 1.0),
+    (0.90, 0.85, 0.10, 1.0),
+    (0.85, 0.30, 0.60, 1.0),
+)
+"""Out-of-distribution clothing colours (reds, orange, yellow, pink): never in the training set."""
+
+SKIN: tuple[Rgba, ...] = (
+    (0.96, 0.80, 0.69, 1.0),
+    (0.87, 0.67, 0.52, 1.0),
+    (0.68, 0.48, 0.34, 1.0),
+    (0.45, 0.31, 0.22, 1.0),
+)
+"""Skin tones."""
+
+_TROUSERS: Rgba = (0.12, 0.12, 0.14, 1.0)
+
+HUMAN_ROOT = G.Root(1.25, 0.0, math.pi)
+"""Where the human stands by default: across the table at x = 1.25, facing the robot (-x)."""
+
+DEFAULT_BASE_POS = (0.0, 0.0, 1.06)
+"""The robot's base (pelvis) world position, for observations in the base frame."""
+
+DEFAULT_ROBOT_POINT = (0.40, -0.25, 1.05)
+"""Where a ``hand_near`` reach goes when no ``robot_point_fn`` is given (near the right wrist)."""
+
+
+@dataclass(frozen=True)
+class Person:
+    """One simulated person: body size, gesture style and looks.
+
+    Args:
+        seed: the person's seed (also seeds their idiosyncrasies and per-event timing noise).
+        name: a label.
+        height: height scale (1.0 = 1.75 m; hip, spine, head scale with it).
+        shoulder_width: distance between the shoulder joints (m).
+        arm_length: arm length relative to the height (1.0: upper arm 0.30 m, forearm 0.255 m,
+            palm 0.085 m at height 1.0).
+        speed: gesture speed factor (onsets and oscillation frequencies scale with it).
+        amplitude: gesture amplitude factor (oscillations, reach and lean scale with it).
+        timing_noise: the largest random delay of a gesture's onset and advance of its offset (s).
+        clothing: shirt colour (RGBA).
+        skin: skin colour (RGBA).
+    """
+
+    seed: int
+    name: str = ""
+    height: float = 1.0
+    shoulder_width: float = 0.40
+    arm_length: float = 1.0
+    speed: float = 1.0
+    amplitude: float = 1.0
+    timing_noise: float = 0.05
+    clothing: Rgba = CLOTHING[0]
+    skin: Rgba = SKIN[0]
+
+    @classmethod
+    def sample(cls, seed: int) -> Person:
+        """The person of ``seed``: a preset of :data:`PEOPLE` for seeds 0-3, else a seeded draw.
+
+        Args:
+            seed: any integer.
+
+        Returns:
+            The person (the same seed always gives the same person).
+        """
+        for p in PEOPLE:
+            if p.seed == seed:
+                return p
+        rng = np.random.default_rng([seed, 20250])
+        height = float(rng.uniform(0.92, 1.08))
+        return cls(
+            seed=seed,
+            name=f"person{seed}",
+            height=height,
+            shoulder_width=float(0.40 * height * rng.uniform(0.93, 1.07)),
+            arm_length=float(rng.uniform(0.95, 1.05)),
+            speed=float(rng.uniform(0.8, 1.25)),
+            amplitude=float(rng.uniform(0.85, 1.15)),
+            timing_noise=float(rng.uniform(0.02, 0.10)),
+            clothing=CLOTHING[int(rng.integers(len(CLOTHING)))],
+            skin=SKIN[int(rng.integers(len(SKIN)))],
+        )
+
+    def dims(self) -> G.BodyDims:
+        """The person's segment sizes."""
+        h, arm = self.height, self.arm_length * self.height
+        return G.BodyDims(
+            hip_z=0.93 * h,
+            spine=0.50 * h,
+            neck=0.03 * h,
+            head_r=0.095 * h,
+            shoulder_half=0.5 * self.shoulder_width,
+            upper=0.30 * arm,
+            fore=0.255 * arm,
+            palm=0.085 * arm,
+            finger_scale=arm,
+        )
+
+    def ood_clothing(self) -> Rgba:
+        """This person's out-of-distribution clothing colour."""
+        return OOD_CLOTHING[self.seed % len(OOD_CLOTHING)]
+
+
+PEOPLE: tuple[Person, ...] = (
+    Person(0, "ana", 0.93, 0.37, 0.97, 1.20, 1.10, 0.04, CLOTHING[0], SKIN[1]),
+    Person(1, "ben", 1.08, 0.44, 1.03, 0.85, 0.90, 0.08, CLOTHING[1], SKIN[2]),
+    Person(2, "chen", 1.00, 0.40, 1.00, 1.00, 1.00, 0.05, CLOTHING[2], SKIN[0]),
+    Person(3, "dana", 0.97, 0.39, 1.05, 1.10, 1.15, 0.10, CLOTHING[4], SKIN[3]),
+)
+"""The preset people (seeds 0-3): small and quick, tall and slow, average, long-armed and lively."""
+
+
+# --------------------------------------------------------------------------- the model
+
+
+def _rest_arms(person: Person) -> tuple[G.ArmPose, G.ArmPose, G.ArmPose]:
+    """The person's resting arm (left, right) and the arm that carries an object on its palm."""
+    rng = np.random.default_rng([person.seed, 1])
+    arms = []
+    for _ in G.SIDES:
+        elbow = float(rng.uniform(0.2, 0.3))
+        abd = float(rng.uniform(0.06, 0.1))
+        du = G.unit((0.04, math.sin(abd), -1.0))
+        df = G.unit((math.sin(elbow + 0.04), 0.5 * math.sin(abd), -math.cos(elbow)))
+        arms.append(G.arm_from_dirs(du, df, G.RELAXED, palm=np.array([-0.2, -1.0, 0.0])))
+    carry = G.arm_from_dirs(
+        G.unit((0.2, 0.12, -1.0)), G.unit((1.0, -0.05, 0.12)), G.HOLD, palm=np.array([0.0, 0.1, 1.0])
+    )
+    return arms[0], arms[1], carry
+
+
+def _rest_pose(person: Person) -> G.Pose:
+    left, right, _ = _rest_arms(person)
+    return G.Pose(0.0, 0.02, 0.0, 0.0, 0.12, 0.0, left, right)
+
+
+def _mirror(v: Sequence[float], side: str) -> list[float]:
+    return [float(v[0]), float(v[1]) * G.SIGN[side], float(v[2])]
+
+
+def add_human(
+    spec: mujoco.MjSpec,
+    person: Person,
+    *,
+    ood: bool = False,
+    root: G.Root = HUMAN_ROOT,
+    collide_hands: bool = False,
+) -> None:
+    """Add the kinematic human of ``person`` to a world, standing at ``root`` in its rest pose.
+
+    Bodies (all mocap, children of the world): ``human_pelvis`` (with the legs), ``human_torso``,
+    ``human_head``, per side ``human_{side}_upper_arm``, ``_forearm``, ``_hand`` and the finger
+    segments ``human_{side}_{thumb,index,middle,ring,pinky}_{1,2}``. Sites: ``human_head`` (the
+    head's centre) and per side ``human_{side}_wrist``, ``_thumb_tip``, ``_index_tip``,
+    ``_middle_tip``, ``_pinky_tip``. Props (hidden until a gesture shows them): geoms
+    ``human_bottle`` and ``human_phone`` on the right hand. Numerics ``human_person`` (seed,
+    height, shoulder width, arm length) and ``human_root`` (x, y, yaw) let :class:`LeaderHuman`
+    check and find it.
+
+    Args:
+        spec: the world being built.
+        person: who stands there.
+        ood: dress the person in an out-of-distribution clothing colour.
+        root: where the human stands and faces.
+        collide_hands: let the hands and forearms collide (as kinematic bodies); default off.
+
+    Raises:
+        ValueError: when the spec already has a human.
+    """
+    if any(b.name == "human_pelvis" for b in spec.bodies):
+        raise ValueError("this spec already has a human (a body named 'human_pelvis')")
+    dims = person.dims()
+    cloth = person.ood_clothing() if ood else person.clothing
+    skin = person.skin
+    h = person.height
+    arm_scale = dims.finger_scale
+    pos, rot, _ = G.forward(dims, root, _rest_pose(person))
+    quats = G.quat_from_mat(rot)
+    names = G.body_names()
+    bodies = {}
+    for i, name in enumerate(names):
+        bodies[name] = spec.worldbody.add_body(name=name, mocap=True, pos=pos[i].tolist(), quat=quats[i].tolist())
+
+    def geom(body: str, kind: mujoco.mjtGeom, rgba: Rgba, *, hands: bool = False, **kw: object) -> mujoco.MjsGeom:
+        c = 1 if (collide_hands and hands) else 0
+        g: mujoco.MjsGeom = bodies[body].add_geom(type=kind, rgba=list(rgba), contype=c, conaffinity=c, group=1, **kw)
+        return g
+
+    cap, box, sph, cyl = (
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        mujoco.mjtGeom.mjGEOM_CYLINDER,
+    )
+    # pelvis and legs (they never move relative to the pelvis)
+    geom("human_pelvis", box, _TROUSERS, size=[0.10 * h, dims.shoulder_half - 0.03, 0.07 * h])
+    for y in (-0.09 * h, 0.09 * h):
+        geom("human_pelvis", cap, _TROUSERS, fromto=[0, y, -0.06 * h, 0, y, -dims.hip_z + 0.08], size=[0.065 * h, 0, 0])
+        geom("human_pelvis", box, (0.1, 0.08, 0.06, 1.0), pos=[0.06, y, -dims.hip_z + 0.035], size=[0.12, 0.05, 0.035])
+    # torso: chest box and shoulder bar
+    geom(
+        "human_torso",
+        box,
+        cloth,
+        pos=[0, 0, 0.5 * dims.spine],
+        size=[0.11 * h, dims.shoulder_half - 0.035, 0.5 * dims.spine - 0.02],
+    )
+    half = dims.shoulder_half
+    geom(
+        "human_torso",
+        cap,
+        cloth,
+        fromto=[0, -half + 0.03, dims.spine - 0.02, 0, half - 0.03, dims.spine - 0.02],
+        size=[0.055 * h, 0, 0],
+    )
+    # head
+    r = dims.head_r
+    geom("human_head", cap, skin, fromto=[0, 0, -0.03, 0, 0, 0.8 * r], size=[0.045 * h, 0, 0])
+    geom("human_head", sph, skin, pos=[0, 0, 1.5 * r], size=[r, 0, 0])
+    geom("human_head", sph, skin, pos=[0.92 * r, 0, 1.4 * r], size=[0.018 * h, 0, 0])
+    geom("human_head", sph, (0.15, 0.1, 0.08, 1.0), pos=[-0.15 * r, 0, 1.75 * r], size=[0.95 * r, 0, 0])
+    bodies["human_head"].add_site(name="human_head", pos=[0, 0, 1.5 * r], size=[0.01, 0, 0])
+    for side in G.SIDES:
+        pre = f"human_{side}"
+        geom(f"{pre}_upper_arm", cap, cloth, fromto=[0, 0, 0, 0, 0, -dims.upper], size=[0.045 * arm_scale, 0, 0])
+        geom(
+            f"{pre}_forearm", cap, skin, hands=True, fromto=[0, 0, 0, 0, 0, -dims.fore], size=[0.036 * arm_scale, 0, 0]
+        )
+        geom(
+            f"{pre}_hand",
+            box,
+            skin,
+            hands=True,
+            pos=[0, 0, -0.5 * dims.palm],
+            size=[0.038 * arm_scale, 0.013 * arm_scale, 0.5 * dims.palm],
+        )
+        bodies[f"{pre}_hand"].add_site(name=f"{pre}_wrist", size=[0.008, 0, 0])
+        for i, finger in enumerate(G.FINGERS):
+            l1, l2 = G.FINGER_LENGTHS[i] * arm_scale
+            rad = (0.010 if finger == "thumb" else 0.0085) * arm_scale
+            geom(f"{pre}_{finger}_1", cap, skin, hands=True, fromto=[0, 0, 0, 0, 0, -l1], size=[rad, 0, 0])
+            geom(f"{pre}_{finger}_2", cap, skin, hands=True, fromto=[0, 0, 0, 0, 0, -l2], size=[rad * 0.9, 0, 0])
+            if finger != "ring":
+                bodies[f"{pre}_{finger}_2"].add_site(name=f"{pre}_{finger}_tip", pos=[0, 0, -l2], size=[0.006, 0, 0])
+    bottle = geom(
+        "human_right_hand",
+        cyl,
+        (0.2, 0.5, 0.25, 0.0),
+        size=[0.032, 0.11, 0],
+        pos=_mirror((0.02, -0.035, -0.055), "right"),
+        quat=[0.7071068, 0, 0.7071068, 0],
+    )
+    bottle.name = G.PROPS["cheers"]
+    phone = geom(
+        "human_right_hand",
+        box,
+        (0.05, 0.05, 0.06, 0.0),
+        size=[0.075, 0.005, 0.037],
+        pos=_mirror((0.075, -0.025, -0.055), "right"),
+    )
+    phone.name = G.PROPS["taking_photo"]
+    spec.add_numeric(
+        name="human_person", data=[float(person.seed), person.height, person.shoulder_width, person.arm_length]
+    )
+    spec.add_numeric(name="human_root", data=[root.x, root.y, root.yaw])
+
+
+# --------------------------------------------------------------------------- the leader
+
+
+def _smooth(x: float) -> float:
+    x = min(1.0, max(0.0, x))
+    return x * x * (3.0 - 2.0 * x)
+
+
+@dataclass(frozen=True)
+class _Span:
+    """One timeline event as the human performs it."""
+
+    kind: str
+    label: str
+    start: float
+    end: float
+    on_s: float
+    delay: float
+    early: float
+    phase: float
+    jitter: np.ndarray
+
+
+@dataclass
+class _Held:
+    """An object following a hand (the stand-in for a grasp)."""
+
+    name: str
+    hand: str
+    body: int
+    qadr: int
+    dadr: int
+    centre: np.ndarray
+    r_off: np.ndarray
+    lift: float
+    t0: float
+    blend_s: float
+    pos0: np.ndarray
+    quat0: np.ndarray
+    gravcomp: float
+
+
+class LeaderHuman:
+    """The scripted leader human of one world (see the module docstring).
+
+    Args:
+        model: the compiled world, with a human from :func:`add_human`.
+        data: its data.
+        person: the person :func:`add_human` was given.
+        script: a script, or just its timeline (events in any order).
+        scenario_id: the scenario (for the default object list); default: the script's.
+        robot_point_fn: returns the world point a ``hand_near`` reach goes to (e.g. the
+            robot's right wrist); default: :data:`DEFAULT_ROBOT_POINT`.
+        near_hand: the hand that reaches during ``hand_near`` events (the human's left faces
+            the robot's right arm).
+        holding: objects the human holds from the start, object -> hand.
+        base_pos: the robot base's world position (observations are in its frame).
+        base_rot: the robot base's world rotation; None = aligned with the world.
+        offer_timeout_s: how long the human keeps offering a handed object that nobody takes.
+        image_size: the head camera's image size for the IoU features.
+        update: run ``mj_kinematics`` and ``mj_camlight`` at the end of ``step``.
+
+    Raises:
+        ValueError: when the model's human is another person, or the timeline names an
+            intention that has no gesture.
+        KeyError: when the model has no human.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        person: Person,
+        script: Script | Iterable[TimelineEvent],
+        scenario_id: str | None = None,
+        *,
+        robot_point_fn: Callable[[], np.ndarray] | None = None,
+        near_hand: str = "left",
+        holding: Mapping[str, str] | None = None,
+        base_pos: Sequence[float] = DEFAULT_BASE_POS,
+        base_rot: np.ndarray | None = None,
+        offer_timeout_s: float = 10.0,
+        image_size: tuple[int, int] = DEFAULT_IMAGE_SIZE,
+        update: bool = True,
+    ) -> None:
+        self.model = model
+        self.data = data
+        self.person = person
+        self.dims = person.dims()
+        if isinstance(script, Script):
+            events: Sequence[TimelineEvent] = script.timeline
+            scenario_id = scenario_id or script.scenario.id
+        else:
+            events = sorted(script, key=lambda e: e.t)
+        self.scenario_id = scenario_id or ""
+        try:
+            saved = model.numeric("human_person").data
+            rd = model.numeric("human_root").data
+        except KeyError as exc:
+            raise KeyError("the model has no human: build it with rhino_bt.sim.human.add_human") from exc
+        mine = [float(person.seed), person.height, person.shoulder_width, person.arm_length]
+        if not np.allclose(saved, mine):
+            raise ValueError(f"the model's human is person {saved.tolist()}, not {mine}")
+        self.root = G.Root(float(rd[0]), float(rd[1]), float(rd[2]))
+        self.robot_point_fn = robot_point_fn
+        if near_hand not in G.SIDES:
+            raise ValueError(f"near_hand must be 'left' or 'right', not {near_hand!r}")
+        self.near_hand = near_hand
+        self.base_pos = np.asarray(base_pos, dtype=float)
+        self.base_rot = base_rot
+        self.offer_timeout_s = offer_timeout_s
+        self.image_size = image_size
+        self.update = update
+        body = mujoco.mjtObj.mjOBJ_BODY
+        ids = [mujoco.mj_name2id(model, body, n) for n in G.body_names()]
+        self._mocap = np.array([model.body_mocapid[i] for i in ids])
+        self._hand_index = {s: G.arm_base(s) + 2 for s in G.SIDES}
+        self._props = {k: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, v) for k, v in G.PROPS.items()}
+        self._rest_left, self._rest_right, self._carry = _rest_arms(person)
+        rng = np.random.default_rng([person.seed, 2])
+        self._head_pitch = float(rng.uniform(0.05, 0.2))
+        self._breath_phase, self._sway_phase = (float(x) for x in rng.uniform(0, 2 * math.pi, 2))
+        self._spans = self._make_spans(events)
+        self._begun: set[int] = set()
+        self._offered: dict[int, str] = {}
+        self._released_at: dict[str, float] = {}
+        self._held: dict[str, _Held] = {}
+        self._sensors: dict[tuple[int, tuple[str, ...], str], HumanSensor] = {}
+        self._boxes: dict[str, tuple[int, np.ndarray, np.ndarray] | None] = {}
+        self._t = 0.0
+        self._shown = "idle"
+        self._pose = self._rest(0.0)
+        for name, hand in (holding or {}).items():
+            self.attach(name, hand)
+
+    # ---------------------------------------------------------------- timeline
+
+    def _make_spans(self, events: Sequence[TimelineEvent]) -> list[_Span]:
+        p = self.person
+        rng = np.random.default_rng([p.seed, 7919])
+        spans = []
+        for e in events:
+            if isinstance(e, IntentionEvent):
+                if e.intention not in G.GESTURES:
+                    raise ValueError(
+                        f"no gesture for intention {e.intention!r} (known: {', '.join(sorted(G.GESTURES))})"
+                    )
+                hold = max(e.hold_s, 1e-3)
+                on = min(0.35 / p.speed, 0.3 * hold)
+                cap = min(p.timing_noise, 0.1 * hold)
+                delay, early = (float(x) for x in rng.uniform(0.0, cap, 2))
+                phase = float(rng.uniform(0, 2 * math.pi))
+                jitter = rng.uniform(-1.0, 1.0, 8)
+                spans.append(_Span("intention", e.intention, e.t, e.t + hold, on, delay, early, phase, jitter))
+            elif isinstance(e, HandNearEvent):
+                on = min(0.3, 0.25 * e.duration_s)
+                spans.append(_Span("near", "hand_near", e.t, e.t + e.duration_s, on, 0.0, 0.0, 0.0, np.zeros(8)))
+            elif isinstance(e, PerceptionLostEvent):
+                spans.append(_Span("lost", "perception_lost", e.t, e.t + e.duration_s, 0.0, 0.0, 0.0, 0.0, np.zeros(8)))
+        return spans
+
+    def _weight(self, i: int, span: _Span, t: float) -> float:
+        a = span.start + span.delay
+        if t < a:
+            return 0.0
+        rise = _smooth((t - a) / span.on_s) if span.on_s > 0 else 1.0
+        b = span.end - span.early
+        obj = self._offered.get(i)
+        if obj is not None:
+            until = min(self._released_at.get(obj, math.inf), span.end + self.offer_timeout_s)
+            if until > b:
+                return rise * _smooth((until + span.on_s - t) / span.on_s)
+        return rise * _smooth((b - t) / span.on_s)
+
+    def _rest(self, t: float) -> G.Pose:
+        sp = self.person.speed
+        breath = math.sin(2 * math.pi * 0.25 * sp * t + self._breath_phase)
+        sway = math.sin(2 * math.pi * 0.11 * t + self._sway_phase)
+        held = {h.hand for h in self._held.values()}
+        left = self._carry if "left" in held else self._rest_left
+        right = self._carry if "right" in held else self._rest_right
+        return G.Pose(
+            0.0,
+            0.02 + 0.012 * self.person.amplitude * breath,
+            0.01 * sway,
+            0.025 * sway,
+            self._head_pitch + 0.02 * math.sin(2 * math.pi * 0.07 * t + self._sway_phase),
+            0.03 * sway,
+            left,
+            right,
+        )
+
+    def _box(self, name: str) -> G.Box | None:
+        if name not in self._boxes:
+            b = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+            if b < 0:
+                self._boxes[name] = None
+            else:
+                centre, half = body_local_box(self.model, b)
+                self._boxes[name] = (b, centre, half)
+        entry = self._boxes[name]
+        if entry is None:
+            return None
+        b, centre, half = entry
+        r = self.data.xmat[b].reshape(3, 3)
+        c = self.data.xpos[b] + r @ centre
+        ext = np.abs(r) @ half
+        return c - ext, c + ext
+
+    def _context(self, span: _Span, rest: G.Pose) -> G.GestureContext:
+        return G.GestureContext(
+            dims=self.dims,
+            root=self.root,
+            speed=self.person.speed,
+            amplitude=self.person.amplitude,
+            phase=span.phase,
+            jitter=span.jitter,
+            hold_s=span.end - span.start,
+            rest=rest,
+            box=self._box,
+            holding={n: h.hand for n, h in self._held.items()},
+        )
+
+    def _begin(self, i: int, span: _Span) -> None:
+        """A gesture starts: a handing gesture takes its object when it is with the human."""
+        self._begun.add(i)
+        if span.label not in G.HANDED_OBJECTS:
+            return
+        name, hand = G.HANDED_OBJECTS[span.label]
+        if name in self._held:
+            self.attach(name, hand, blend_s=span.on_s)
+            self._offered[i] = name
+            return
+        box = self._box(name)
+        if box is None:
+            return
+        pos, _, _ = G.forward(self.dims, self.root, self._pose)
+        shoulder = pos[G.arm_base(hand)]
+        reach = self.dims.upper + self.dims.fore + self.dims.palm + 0.05
+        if float(np.linalg.norm(0.5 * (box[0] + box[1]) - shoulder)) <= reach:
+            self.attach(name, hand, blend_s=span.on_s)
+            self._offered[i] = name
+
+    # ---------------------------------------------------------------- stepping
+
+    @property
+    def pose(self) -> G.Pose:
+        """The pose of the last ``step``."""
+        return self._pose
+
+    @property
+    def shown_intention(self) -> str:
+        """The intention the human shows at the last ``step`` (weight >= 0.5), else ``idle``.
+
+        It counts the offering after a handing gesture as that gesture: a clean label for
+        learning, where the script's own labels say ``idle`` after ``hold_s``.
+        """
+        return self._shown
+
+    @property
+    def holding(self) -> dict[str, str]:
+        """What the human holds: object -> hand."""
+        return {n: h.hand for n, h in self._held.items()}
+
+    def step(self, t: float) -> None:
+        """Pose the human at time ``t`` (s) and update the held objects.
+
+        Args:
+            t: the simulation time.
+        """
+        self._t = t
+        rest = self._rest(t)
+        pose = rest
+        shown, best = "idle", 0.5
+        props = dict.fromkeys(self._props, 0.0)
+        for i, span in enumerate(self._spans):
+            if span.kind != "intention" or t < span.start:
+                continue
+            if i not in self._begun:
+                self._begin(i, span)
+            w = self._weight(i, span, t)
+            if w <= 0.0:
+                continue
+            target = G.GESTURES[span.label](self._context(span, rest), t - span.start)
+            pose = G.blend(pose, target, w)
+            if w >= best:
+                shown, best = span.label, w
+            if span.label in props:
+                props[span.label] = max(props[span.label], w)
+        for i, span in enumerate(self._spans):
+            if span.kind == "near" and span.start <= t < span.end:
+                w = self._weight(i, span, t)
+                if w > 0.0:
+                    point = DEFAULT_ROBOT_POINT if self.robot_point_fn is None else self.robot_point_fn()
+                    ctx = self._context(span, rest)
+                    pose = G.blend(pose, G.reach_tip(ctx, pose, self.near_hand, np.asarray(point, dtype=float)), w)
+        self._pose, self._shown = pose, shown
+        pos, rot, _ = G.forward(self.dims, self.root, pose)
+        self.data.mocap_pos[self._mocap] = pos
+        self.data.mocap_quat[self._mocap] = G.quat_from_mat(rot)
+        for held in self._held.values():
+            self._follow(held, pos, rot, t)
+        for label, geom in self._props.items():
+            if geom >= 0:
+                self.model.geom_rgba[geom][3] = 1.0 if props[label] >= 0.5 else 0.0
+        if self.update:
+            mujoco.mj_kinematics(self.model, self.data)
+            mujoco.mj_camlight(self.model, self.data)
+
+    # ---------------------------------------------------------------- objects
+
+    def attach(self, name: str, hand: str, *, blend_s: float = 0.0) -> None:
+        """Make an object follow a hand, resting on its palm (stand-in for a grasp).
+
+        Args:
+            name: the object's body (it must have a free joint).
+            hand: ``left`` or ``right``.
+            blend_s: glide from where the object is to the palm over this long (0: at once).
+
+        Raises:
+            KeyError: when the model has no such body.
+            ValueError: for an unknown hand or a body without a free joint.
+        """
+        if hand not in G.SIDES:
+            raise ValueError(f"hand must be 'left' or 'right', not {hand!r}")
+        m = self.model
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+        if b < 0:
+            raise KeyError(f"the model has no body named {name!r}")
+        j = int(m.body_jntadr[b])
+        if m.body_jntnum[b] < 1 or m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ValueError(f"body {name!r} has no free joint: the human cannot carry it")
+        centre, half = body_local_box(m, b)
+        order = np.argsort(half)
+        thin, long_ = int(order[0]), int(order[2])
+        normal = np.array([0.0, -G.SIGN[hand], 0.0])
+        r_off = np.zeros((3, 3))
+        r_off[:, thin] = normal
+        r_off[:, long_] = (0.0, 0.0, 1.0)
+        mid = 3 - thin - long_
+        r_off[:, mid] = np.cross(r_off[:, (mid + 1) % 3], r_off[:, (mid + 2) % 3])
+        old = self._held.pop(name, None)
+        self._held[name] = _Held(
+            name=name,
+            hand=hand,
+            body=b,
+            qadr=int(m.jnt_qposadr[j]),
+            dadr=int(m.jnt_dofadr[j]),
+            centre=centre,
+            r_off=r_off,
+            lift=float(half[thin]) + 0.013 * self.dims.finger_scale + 0.004,
+            t0=self._t,
+            blend_s=blend_s,
+            pos0=self.data.xpos[b].copy(),
+            quat0=self.data.xquat[b].copy(),
+            gravcomp=float(m.body_gravcomp[b]) if old is None else old.gravcomp,
+        )
+        m.body_gravcomp[b] = 1.0
+        self._released_at.pop(name, None)
+
+    def release(self, name: str, pos: Sequence[float] | None = None, quat: Sequence[float] | None = None) -> None:
+        """Stop carrying an object; the physics has it again, at rest.
+
+        Args:
+            name: the object.
+            pos: put it here (world) first, e.g. back on the table; default: where it is.
+            quat: and in this orientation (w, x, y, z); default: as it is.
+
+        Raises:
+            KeyError: when the human does not hold it.
+        """
+        held = self._held.pop(name)
+        self.model.body_gravcomp[held.body] = held.gravcomp
+        q = self.data.qpos
+        if pos is not None:
+            q[held.qadr : held.qadr + 3] = pos
+        if quat is not None:
+            q[held.qadr + 3 : held.qadr + 7] = quat
+        self.data.qvel[held.dadr : held.dadr + 6] = 0.0
+        self._released_at[name] = self._t
+
+    def _follow(self, held: _Held, pos: np.ndarray, rot: np.ndarray, t: float) -> None:
+        k = self._hand_index[held.hand]
+        r_hand = rot[k]
+        normal = np.array([0.0, -G.SIGN[held.hand], 0.0])
+        palm = np.array([0.0, 0.0, -0.55 * self.dims.palm]) + normal * held.lift
+        r_obj = r_hand @ held.r_off
+        p = pos[k] + r_hand @ palm - r_obj @ held.centre
+        quat = G.quat_from_mat(r_obj)
+        if held.blend_s > 0 and t - held.t0 < held.blend_s:
+            w = _smooth((t - held.t0) / held.blend_s)
+            p = held.pos0 + w * (p - held.pos0)
+            quat = G.slerp(held.quat0, quat, w)
+        self.data.qpos[held.qadr : held.qadr + 3] = p
+        self.data.qpos[held.qadr + 3 : held.qadr + 7] = quat
+        self.data.qvel[held.dadr : held.dadr + 6] = 0.0
+
+    # ---------------------------------------------------------------- perception
+
+    def perception_lost(self, t: float | None = None) -> bool:
+        """Whether a ``perception_lost_s`` event covers ``t`` (default: the last step's time)."""
+        t = self._t if t is None else t
+        return any(s.kind == "lost" and s.start - 1e-9 <= t < s.end - 1e-9 for s in self._spans)
+
+    def observe(
+        self,
+        model: mujoco.MjModel | None = None,
+        data: mujoco.MjData | None = None,
+        *,
+        camera: str = "head_rgb",
+        objects: Sequence[str] | None = None,
+        base_pos: Sequence[float] | None = None,
+        base_rot: np.ndarray | None = None,
+    ) -> HumanObservation | None:
+        """What perception sees of the human now, in the robot's base frame; None when lost.
+
+        Args:
+            model: the model (default: the one given at construction).
+            data: the data (default: the one given at construction), kinematics current.
+            camera: the robot's head camera, for the IoU features.
+            objects: the object bodies for the nearest-object features; default: the
+                scenario's :data:`~rhino_bt.sim.perception.SCENARIO_OBJECTS` that the model has.
+            base_pos: the robot base's world position (default: the constructor's).
+            base_rot: the robot base's world rotation (default: the constructor's).
+
+        Returns:
+            The observation, or None during a ``perception_lost_s`` event.
+
+        Raises:
+            KeyError: when the camera or a named object is missing.
+        """
+        if self.perception_lost():
+            return None
+        m = self.model if model is None else model
+        d = self.data if data is None else data
+        if objects is None:
+            names = tuple(
+                n
+                for n in SCENARIO_OBJECTS.get(self.scenario_id, ())
+                if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) >= 0
+            )
+        else:
+            names = tuple(objects)
+        key = (id(m), names, camera)
+        sensor = self._sensors.get(key)
+        if sensor is None:
+            sensor = self._sensors[key] = HumanSensor(m, names, camera, self.image_size)
+        pos = self.base_pos if base_pos is None else np.asarray(base_pos, dtype=float)
+        return sensor.read(d, self._pose.hand_joints, pos, self.base_rot if base_rot is None else base_rot)
+
+
+# --------------------------------------------------------------------------- a stand-in scene
+
+
+def stand_in_scene(scenario: str, seed: int = 0) -> mujoco.MjSpec:
+    """A small world for tests and demos without the real ones: table, objects, head camera.
+
+    The table top and the objects' spots come from :mod:`rhino_bt.sim.layout`; the objects are
+    primitive stand-ins with free joints (plate stack, shelf, hat rack, lamp are fixed). A body
+    ``pelvis`` at :data:`DEFAULT_BASE_POS` marks the robot's base, and ``head_rgb`` is a pinhole
+    camera at (0.1, 0, 1.75) looking forward and 35 degrees down. No human yet: call
+    :func:`add_human`.
+
+    Args:
+        scenario: ``dining`` or ``office``.
+        seed: the layout's seed.
+
+    Returns:
+        The spec.
+
+    Raises:
+        KeyError: for an unknown scenario.
+    """
+    from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, sample_layout
+
+    layout = sample_layout(scenario, seed)
+    spec = mujoco.MjSpec()
+    spec.option.timestep = 0.005
+    wb = spec.worldbody
+    wb.add_light(pos=[0.5, 0, 3.0], dir=[0, 0, -1])
+    wb.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1], rgba=[0.5, 0.5, 0.5, 1])
+    table = wb.add_body(name="table", pos=[TABLE_CENTRE[0], TABLE_CENTRE[1], TABLE_TOP - TABLE_HALF[2]])
+    table.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF), rgba=[0.6, 0.45, 0.3, 1])
+    pelvis = wb.add_body(name="pelvis", pos=list(DEFAULT_BASE_POS))
+    pelvis.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.08, 0.15, 0.08], rgba=[0.2, 0.2, 0.2, 1], contype=0, conaffinity=0
+    )
+    s, c = math.sin(math.radians(35)), math.cos(math.radians(35))
+    wb.add_camera(name="head_rgb", pos=[0.1, 0, 1.75], xyaxes=[0, -1, 0, s, 0, c], fovy=70)
+    box, cyl, cap = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_CAPSULE
+    shapes: dict[str, tuple[mujoco.mjtGeom, list[float], float, bool]] = {
+        "can": (cyl, [0.033, 0.06, 0], 0.06, True),
+        "plate": (cyl, [0.11, 0.008, 0], 0.008, True),
+        "plate_stack": (cyl, [0.11, 0.03, 0], 0.03, False),
+        "sponge": (box, [0.045, 0.03, 0.02], 0.02, True),
+        "tissue_box": (box, [0.06, 0.06, 0.05], 0.05, False),
+        "paper": (box, [0.105, 0.1485, 0.0005], 0.0005, True),
+        "stamp": (box, [0.03, 0.02, 0.04], 0.04, True),
+        "cap": (cyl, [0.085, 0.04, 0], 0.04, True),
+        "hat_rack": (cap, [0.015, 0.22, 0], 0.24, False),
+        "lamp": (cyl, [0.05, 0.15, 0], 0.15, False),
+        "shelf": (box, [0.09, 0.12, 0.1], 0.1, False),
+    }
+    for name, place in layout.items():
+        if name not in shapes:
+            continue
+        kind, size, hz, free = shapes[name]
+        quat = [math.cos(place.yaw / 2), 0, 0, math.sin(place.yaw / 2)]
+        bod = wb.add_body(name=name, pos=[place.x, place.y, TABLE_TOP + hz + 0.001], quat=quat)
+        if free:
+            bod.add_freejoint()
+        bod.add_geom(type=kind, size=size, rgba=[0.3, 0.6, 0.8, 1])
+        if name == "tissue_box":
+            tissue = wb.add_body(name="tissue", pos=[place.x, place.y, TABLE_TOP + 2 * hz + 0.006])
+            tissue.add_freejoint()
+            tissue.add_geom(type=box, size=[0.05, 0.04, 0.004], rgba=[1, 1, 1, 1])
+        if name == "shelf":
+            book = wb.add_body(name="book", pos=[place.x, place.y, TABLE_TOP + 2 * hz + 0.12], quat=quat)
+            book.add_freejoint()
+            book.add_geom(type=box, size=[0.07, 0.02, 0.1], rgba=[0.7, 0.2, 0.2, 1])
+        if name == "lamp":
+            sw = bod.add_body(name="lamp_switch", pos=[0, 0.06, -hz + 0.01])
+            sw.add_geom(type=box, size=[0.015, 0.015, 0.01], rgba=[0.9, 0.9, 0.9, 1])
+    return spec

@@ -1,0 +1,67 @@
+"""`rhino-bt tick --sim`: both demos end to end in MuJoCo with the leader human, and videos."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from rhino_bt.cli import main
+from rhino_bt.dsl import load_script
+from rhino_bt.runtime.session import SimOptions, run_sim
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPTS = ROOT / "scenarios" / "scripts"
+
+
+@pytest.mark.parametrize("demo", ["dining_demo.yaml", "office_demo.yaml"])
+def test_sim_demo_runs_end_to_end_and_its_skills_match_expect(demo: str) -> None:
+    script = load_script(SCRIPTS / demo)
+    summary = run_sim(script)
+    assert script.expect is not None and script.expect.skills is not None
+    assert summary.skills_started == list(script.expect.skills)
+    assert summary.check(script.expect) == []  # results, final state and refusals too
+    assert summary.paused_ticks > 0  # the scripted hand really came inside the safety distance
+
+
+def test_tick_sim_without_arguments_runs_the_dining_demo(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["tick", "--sim", "--seconds", "8", "--quiet"]) == 0
+    assert main(["tick", "--sim", "--seconds", "8"]) == 0
+    out = capsys.readouterr().out
+    assert "scenario dining" in out and "pick_can" in out
+
+
+def test_sim_video_is_an_mp4_with_one_frame_per_tick(tmp_path: Path) -> None:
+    import cv2
+
+    video = tmp_path / "run.mp4"
+    script = load_script(SCRIPTS / "dining_demo.yaml")
+    summary = run_sim(script, seconds=3.0, options=SimOptions(video=video))
+    capture = cv2.VideoCapture(str(video))
+    assert capture.isOpened()
+    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == summary.ticks == 91
+    assert capture.get(cv2.CAP_PROP_FPS) == pytest.approx(30.0)
+    frames = []
+    while True:
+        ok, frame = capture.read()
+        if not ok:
+            break
+        frames.append(frame)
+    assert len(frames) == 91
+    for frame in frames:
+        assert frame.shape == (284, 640, 3)  # two 320 x 240 views side by side, a 44 px text band
+    assert frames[-1][:240].std() > 10  # a rendered scene, not a blank frame
+
+
+def test_sim_options_go_with_sim_only(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["tick", str(SCRIPTS / "dining_demo.yaml"), "--dry", "--video", "x.mp4"]) == 2
+    assert "go with --sim" in capsys.readouterr().err
+
+
+def test_viewer_without_a_display_is_a_clear_error(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["tick", "--sim", "--viewer", "--seconds", "1"]) == 2
+    assert "needs a display" in capsys.readouterr().err
