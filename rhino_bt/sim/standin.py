@@ -21,11 +21,11 @@ import numpy as np
 import pinocchio as pin
 
 from rhino_bt.backends.base import Observation
-from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput
+from rhino_bt.policies.base import Policy
 from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy, TimedStandInPolicy
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-from rhino_bt.scenario import Arm, Skill, SkillKind, SkillResult
+from rhino_bt.scenario import Arm, Skill, SkillKind
 from rhino_bt.sim.world import World
 
 REACH_TARGETS: dict[str, str] = {
@@ -122,8 +122,11 @@ def look_at(profile: RobotProfile, q: np.ndarray, target: np.ndarray, head_heigh
     return out
 
 
-class ReachStandInPolicy:
+class ReachStandInPolicy(TimedStandInPolicy):
     """Reach toward the skill's object and back (see the module docstring); a stand-in.
+
+    The timed stand-in of ``--dry`` with a planned reach: its clock, forced outcomes and
+    out-and-back bump, toward the IK pose of the skill's object instead of a fixed offset.
 
     Args:
         world: the simulated world (object positions).
@@ -135,14 +138,9 @@ class ReachStandInPolicy:
     def __init__(
         self, world: World, kinematics: H1Kinematics, profile: RobotProfile, outcomes: ForcedOutcomes | None
     ) -> None:
+        super().__init__(profile, outcomes)
         self.world = world
         self.kinematics = kinematics
-        self.profile = profile
-        self.outcomes = outcomes
-        self._skill: Skill | None = None
-        self._start = np.zeros(profile.n_joints)
-        self._reach = np.zeros(profile.n_joints)
-        self._forced: SkillResult | None = None
 
     def target_point(self, skill: Skill, side: str) -> np.ndarray:
         """Where the ``side`` hand reaches for ``skill``, in the pelvis frame."""
@@ -161,10 +159,8 @@ class ReachStandInPolicy:
         return point
 
     def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
-        """Plan the reach pose of this run."""
-        self._skill = skill
-        self._start = start_pose.copy()
-        self._forced = self.outcomes.take(skill.name, observation.t) if self.outcomes else None
+        """Plan the reach pose of this run: the bump's far end."""
+        super().reset(skill, observation, start_pose)
         sides = {Arm.LEFT: ("left",), Arm.RIGHT: ("right",), Arm.DUAL: ("left", "right")}.get(skill.arm, ())
         reach = start_pose.copy()
         focus = np.array([0.5, 0.0, 0.0])
@@ -172,19 +168,7 @@ class ReachStandInPolicy:
             point = self.target_point(skill, side)
             reach = solve_reach(self.kinematics, self.profile, reach, side, point)
             focus = point
-        self._reach = look_at(self.profile, reach, focus)
-
-    def step(self, inputs: PolicyInput) -> PolicyOutput:
-        """Out toward the reach pose and back; progress by the clock."""
-        assert self._skill is not None, "step() before reset()"
-        progress = min(1.0, inputs.elapsed_s / self._skill.nominal_s)
-        if self._forced is SkillResult.TIMEOUT:
-            progress = min(progress, 0.5)
-        elif self._forced is SkillResult.FAILED and progress >= 0.5:
-            raise PolicyFailure(f"stand-in failure forced by the script for '{self._skill.name}'")
-        bump = float(np.sin(np.pi * min(progress, 1.0)))
-        q = self._start + bump * (self._reach - self._start)
-        return PolicyOutput(self.profile.clamp(q), progress)
+        self._offset = look_at(self.profile, reach, focus) - start_pose
 
 
 class SimStandInPolicies:
