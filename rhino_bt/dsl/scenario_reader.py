@@ -469,59 +469,31 @@ def _read_skill(r: Reader, name: str, entry: Entry, domains: Domains) -> ReadSki
     ok = True
     hands = tuple(domains.hands)
     state = tuple(domains.state)
-    start: dict[str, str] = {}
-    end: dict[str, str] = {}
-    requires: dict[str, str] = {}
-    effects: dict[str, str] = {}
-    if "start" in fields:
-        start, good = read_assignment(
+    # key: (variables it may name, its wildcard, list form allowed, where misplaced ones go, toggle)
+    forms = {
+        "start": (hands, ANY, True, _hands_only("requires"), False),
+        "end": (hands, UNCHANGED, True, _hands_only("effects"), False),
+        "requires": (state, ANY, False, _state_only("start"), False),
+        "effects": (state, UNCHANGED, False, _state_only("end"), True),
+    }
+    assignments: dict[str, dict[str, str]] = {key: {} for key in forms}
+    for key, (variables, wildcard, list_form, misplaced, toggle) in forms.items():
+        if key not in fields:
+            continue
+        assignments[key], good = read_assignment(
             r,
-            fields["start"].value,
-            f"start of {what}",
+            fields[key].value,
+            f"{key} of {what}",
             domains,
-            hands,
-            wildcard=ANY,
-            list_form=True,
-            misplaced=_hands_only("requires"),
+            variables,
+            wildcard=wildcard,
+            list_form=list_form,
+            misplaced=misplaced,
+            toggle=toggle,
         )
         ok = ok and good
-    if "end" in fields:
-        end, good = read_assignment(
-            r,
-            fields["end"].value,
-            f"end of {what}",
-            domains,
-            hands,
-            wildcard=UNCHANGED,
-            list_form=True,
-            misplaced=_hands_only("effects"),
-        )
-        ok = ok and good
-    if "requires" in fields:
-        requires, good = read_assignment(
-            r,
-            fields["requires"].value,
-            f"requires of {what}",
-            domains,
-            state,
-            wildcard=ANY,
-            list_form=False,
-            misplaced=_state_only("start"),
-        )
-        ok = ok and good
-    if "effects" in fields:
-        effects, good = read_assignment(
-            r,
-            fields["effects"].value,
-            f"effects of {what}",
-            domains,
-            state,
-            wildcard=UNCHANGED,
-            list_form=False,
-            misplaced=_state_only("end"),
-            toggle=True,
-        )
-        ok = ok and good
+    start, end = assignments["start"], assignments["end"]
+    requires, effects = assignments["requires"], assignments["effects"]
 
     reverse: str | None = None
     if "reverse" in fields and not is_null(fields["reverse"].value):
