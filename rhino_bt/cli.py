@@ -1,4 +1,4 @@
-"""The ``rhino-bt`` command line: validate, render, tick, bench.
+"""The ``rhino-bt`` command line: validate, render, tick, bench, eval.
 
 Each sub-command's ``--help`` teaches by example. Bad input (an invalid scenario, a missing
 file) is reported as ``FILE:LINE:COL: error: message (hint)`` with exit status 2 and no
@@ -58,6 +58,44 @@ examples:
   rhino-bt bench --json out.json # the same figures, saved
   rhino-bt bench --sim           # the simulation against real time, headless and with --video
 """
+
+
+_EVAL_EPILOG = """\
+examples:
+  rhino-bt eval experts --scenario dining
+      every manipulation skill of scenarios/dining.yaml on 40 table layouts (person 0): a table
+      skill | success rate | mean time s | n, saved to runs/eval_experts_dining.json
+  rhino-bt eval experts --scenario office --layouts 5 --people 2
+      a quick look: 5 layouts x 2 simulated people per skill
+  rhino-bt eval experts --scenario dining --ood --json ood.json
+      the out-of-distribution scenes (other colours, clothing, clutter), saved to ood.json
+the progress bar goes to stderr; the exit status is 0 whatever the success rates.
+"""
+
+
+def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "eval",
+        help="evaluate the scripted experts in simulation",
+        description="Evaluate the scripted experts in the simulation, as the paper's manipulation table.",
+        epilog=_EVAL_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("what", choices=("experts",), help="what to evaluate: experts = the manipulation experts")
+    p.add_argument(
+        "--scenario", required=True, choices=("dining", "office"), help="the scenario (scenarios/NAME.yaml)"
+    )
+    p.add_argument(
+        "--layouts", type=int, default=40, metavar="N", help="table layouts per skill, seeds 0..N-1 (default: 40)"
+    )
+    p.add_argument(
+        "--people", type=int, default=1, metavar="N", help="simulated people per layout, seeds 0..N-1 (default: 1)"
+    )
+    p.add_argument("--ood", action="store_true", help="the out-of-distribution scenes")
+    p.add_argument(
+        "--json", metavar="FILE", help="save the figures here (default: runs/eval_experts_SCENARIO[_ood].json)"
+    )
+    p.set_defaults(handler=_cmd_eval)
 
 
 def _add_validate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -160,6 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render(sub)
     _add_tick(sub)
     _add_bench(sub)
+    _add_eval(sub)
     return parser
 
 
@@ -181,6 +220,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     status: int = bench_sim_command(args) if args.sim else bench_command(args)
     return status
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from rhino_bt.sim.evaluate import eval_experts_command
+
+    if args.layouts < 1 or args.people < 1:
+        print("rhino-bt eval: --layouts and --people must be at least 1", file=sys.stderr)
+        return 2
+    return eval_experts_command(
+        args.scenario, layouts=args.layouts, people=args.people, ood=args.ood, json_path=args.json
+    )
 
 
 def _cmd_tick(args: argparse.Namespace) -> int:

@@ -348,7 +348,37 @@ class OutcomeEvent:
     mark: Mark = field(default=Mark("<default>"), compare=False)
 
 
-TimelineEvent = IntentionEvent | HandNearEvent | PerceptionLostEvent | OutcomeEvent
+DISTURB_KINDS: tuple[str, ...] = ("take_can", "cover_paper", "snatch_sponge", "touch_plate")
+"""The disturbances a script's human can make (``disturb:`` events)."""
+
+DISTURB_OBJECTS: Mapping[str, tuple[str, str]] = MappingProxyType(
+    {
+        "take_can": ("can", "dining"),
+        "cover_paper": ("paper", "office"),
+        "snatch_sponge": ("sponge", "dining"),
+        "touch_plate": ("plate", "dining"),
+    }
+)
+"""Disturbance -> (the object it acts on, the world that has it)."""
+
+
+@dataclass(frozen=True)
+class DisturbEvent:
+    """The human disturbs the robot's work from ``t``: ``kind`` for ``hold_s`` seconds.
+
+    ``take_can`` and ``snatch_sponge``: the human reaches for the object, takes it, holds it
+    for ``hold_s`` and puts it back where it was. ``cover_paper``: a hand lies on the paper for
+    ``hold_s``. ``touch_plate``: a fingertip touches the plate for ``hold_s``. The reach to the
+    object and back comes on top of ``hold_s`` (see docs/sim.md).
+    """
+
+    t: float
+    kind: str
+    hold_s: float = 2.0
+    mark: Mark = field(default=Mark("<default>"), compare=False)
+
+
+TimelineEvent = IntentionEvent | HandNearEvent | PerceptionLostEvent | OutcomeEvent | DisturbEvent
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,11 @@ from yaml.nodes import MappingNode, Node
 
 from rhino_bt.dsl.nodes import Entry, Reader, describe
 from rhino_bt.dsl.scenario_reader import Domains, read_assignment
-from rhino_bt.errors import Diagnostic, did_you_mean
+from rhino_bt.errors import Diagnostic, Mark, did_you_mean
 from rhino_bt.scenario import (
+    DISTURB_KINDS,
+    DISTURB_OBJECTS,
+    DisturbEvent,
     Expectation,
     HandNearEvent,
     IntentionEvent,
@@ -26,7 +29,9 @@ from rhino_bt.scenario import (
 )
 
 SCRIPT_KEYS = ("scenario", "duration_s", "people", "timeline", "expect")
-EVENT_KINDS = ("intention", "hand_near_s", "perception_lost_s", "outcome")
+EVENT_KINDS = ("intention", "hand_near_s", "perception_lost_s", "outcome", "disturb")
+HOLD_KINDS = ("intention", "disturb")
+DISTURB_HOLD_S = 2.0
 EVENT_KEYS = ("t", *EVENT_KINDS, "hold_s")
 EXPECT_KEYS = ("skills", "results", "final", "refused")
 OUTCOME_RESULTS = ("success", "timeout", "failed")
@@ -172,8 +177,12 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
             "write one event per line",
         )
     kind = kinds[0]
-    if "hold_s" in entries and kind != "intention":
-        r.error(entries["hold_s"].key_node, "hold_s belongs to intention events only")
+    if "hold_s" in entries and kind not in HOLD_KINDS:
+        r.error(
+            entries["hold_s"].key_node,
+            "hold_s belongs to intention events only",
+            "and to disturb events",
+        )
     skills = tuple(scenario.skills) if scenario is not None else None
     intentions = tuple(scenario.intentions) if scenario is not None else None
     value = entries[kind].value
@@ -185,6 +194,8 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
             hold_s = r.number(entries["hold_s"].value, "hold_s", low=0.0, low_open=True)
         if name is not None and hold_s is not None and t is not None:
             event = IntentionEvent(t=t, intention=name, hold_s=hold_s, mark=mark)
+    elif kind == "disturb":
+        event = _read_disturb(r, entries, value, t, scenario, mark)
     elif kind in ("hand_near_s", "perception_lost_s"):
         seconds = r.number(value, kind, low=0.0, low_open=True)
         if seconds is not None and t is not None:
@@ -208,6 +219,31 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
         if skill is not None and result is not None and t is not None:
             event = OutcomeEvent(t=t, skill=skill, result=SkillResult(result), mark=mark)
     return event
+
+
+def _read_disturb(
+    r: Reader, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
+) -> DisturbEvent | None:
+    name = r.name(value, "disturb")
+    if name is not None and name not in DISTURB_KINDS:
+        r.error(value, f"unknown disturbance '{name}'", did_you_mean(name, DISTURB_KINDS))
+        name = None
+    if name is not None and scenario is not None:
+        obj, world = DISTURB_OBJECTS[name]
+        if scenario.world in {w for _, w in DISTURB_OBJECTS.values()} and scenario.world != world:
+            r.error(
+                value,
+                f"disturbance '{name}' acts on the {world} world's {obj}; this scenario's world is '{scenario.world}'",
+                "disturbances of this world: "
+                + ", ".join(k for k, (_, w) in DISTURB_OBJECTS.items() if w == scenario.world),
+            )
+            name = None
+    hold_s: float | None = DISTURB_HOLD_S
+    if "hold_s" in entries:
+        hold_s = r.number(entries["hold_s"].value, "hold_s", low=0.0, low_open=True)
+    if name is None or hold_s is None or t is None:
+        return None
+    return DisturbEvent(t=t, kind=name, hold_s=hold_s, mark=mark)
 
 
 def _names(r: Reader, node: Node, what: str, kind: str, names: tuple[str, ...] | None) -> tuple[str, ...] | None:

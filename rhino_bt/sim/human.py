@@ -48,7 +48,15 @@ import mujoco
 import numpy as np
 
 from rhino_bt.backends.base import HumanObservation
-from rhino_bt.scenario import HandNearEvent, IntentionEvent, PerceptionLostEvent, Script, TimelineEvent
+from rhino_bt.scenario import (
+    DISTURB_OBJECTS,
+    DisturbEvent,
+    HandNearEvent,
+    IntentionEvent,
+    PerceptionLostEvent,
+    Script,
+    TimelineEvent,
+)
 from rhino_bt.sim import gestures as G
 from rhino_bt.sim.perception import DEFAULT_IMAGE_SIZE, SCENARIO_OBJECTS, HumanSensor, body_local_box
 
@@ -375,6 +383,73 @@ class _Held:
     gravcomp: float
 
 
+@dataclass
+class _Placing:
+    """A held object gliding from the palm down to where it goes (then released)."""
+
+    name: str
+    t0: float
+    blend_s: float
+    pos: np.ndarray
+    quat: np.ndarray
+
+
+TAKING_ACTS = ("take_can", "snatch_sponge")
+"""Disturbances in which the human takes the object away (and puts it back)."""
+
+ACT_GRASP_S = 0.3
+"""How long a disturbing hand rests on its object: the attach glide, the put-down glide."""
+
+ACT_REACH_S = 0.9
+"""The reach of a disturbance to its object (and back), at speed 1 (s)."""
+
+ACT_TOUCH_M = 0.05
+"""A taking hand must have its index fingertip this close to the object's box to take it."""
+
+
+@dataclass
+class _Act:
+    """One ``disturb`` event as the human performs it: reach, act, hold, (put back), retract.
+
+    Times: the reach rises over ``[start, start + reach_s)``; taking acts attach on arrival,
+    rest ``grasp_s``, carry until ``back``, reach back over ``[back, back + reach_s)``, glide
+    the object down over ``grasp_s`` and retract; the other acts keep the hand on the object
+    until ``back`` and retract. ``end`` is when the hand is at rest again.
+    """
+
+    kind: str
+    obj: str
+    start: float
+    hold_s: float
+    reach_s: float
+    hand: str | None = None
+    target: np.ndarray | None = None
+    home_pos: np.ndarray | None = None
+    home_quat: np.ndarray | None = None
+    taken: bool = False
+    missed: bool = False
+    placed: bool = False
+
+    @property
+    def taking(self) -> bool:
+        return self.kind in TAKING_ACTS
+
+    @property
+    def back(self) -> float:
+        """When the hand leaves the object (touching acts) or starts the way back (taking acts)."""
+        arrive = self.start + self.reach_s
+        if self.taking:
+            return arrive + max(self.hold_s, ACT_GRASP_S + self.reach_s)
+        return arrive + self.hold_s
+
+    @property
+    def end(self) -> float:
+        """When the act is over (the hand at rest)."""
+        if self.taking:
+            return self.back + 2 * self.reach_s + ACT_GRASP_S
+        return self.back + self.reach_s
+
+
 class LeaderHuman:
     """The scripted leader human of one world (see the module docstring).
 
@@ -394,6 +469,9 @@ class LeaderHuman:
         offer_timeout_s: how long the human keeps offering a handed object that nobody takes.
         image_size: the head camera's image size for the IoU features.
         update: run ``mj_kinematics`` and ``mj_camlight`` at the end of ``step``.
+        on_hold: called ``(object, holder)`` when the human takes an object (holder
+            ``human_left`` / ``human_right``) or lets it go (None): e.g. ``world.hold``, so that
+            ``world.held_by`` knows.
 
     Raises:
         ValueError: when the model's human is another person, or the timeline names an
@@ -417,8 +495,10 @@ class LeaderHuman:
         offer_timeout_s: float = 10.0,
         image_size: tuple[int, int] = DEFAULT_IMAGE_SIZE,
         update: bool = True,
+        on_hold: Callable[[str, str | None], None] | None = None,
     ) -> None:
         self.model = model
+        self.on_hold = on_hold
         self.data = data
         self.person = person
         self.dims = person.dims()
@@ -456,6 +536,12 @@ class LeaderHuman:
         self._head_pitch = float(rng.uniform(0.05, 0.2))
         self._breath_phase, self._sway_phase = (float(x) for x in rng.uniform(0, 2 * math.pi, 2))
         self._spans = self._make_spans(events)
+        self._acts = [
+            _Act(e.kind, DISTURB_OBJECTS[e.kind][0], e.t, e.hold_s, ACT_REACH_S / person.speed)
+            for e in events
+            if isinstance(e, DisturbEvent)
+        ]
+        self._placing: dict[str, _Placing] = {}
         self._begun: set[int] = set()
         self._offered: dict[int, str] = {}
         self._released_at: dict[str, float] = {}
@@ -629,18 +715,118 @@ class LeaderHuman:
                     point = DEFAULT_ROBOT_POINT if self.robot_point_fn is None else self.robot_point_fn()
                     ctx = self._context(span, rest)
                     pose = G.blend(pose, G.reach_tip(ctx, pose, self.near_hand, np.asarray(point, dtype=float)), w)
+        for act in self._acts:
+            pose = self._act(act, t, pose, rest)
         self._pose, self._shown = pose, shown
         pos, rot, _ = G.forward(self.dims, self.root, pose)
         self.data.mocap_pos[self._mocap] = pos
         self.data.mocap_quat[self._mocap] = G.quat_from_mat(rot)
         for held in self._held.values():
             self._follow(held, pos, rot, t)
+        for name in list(self._placing):
+            self._place(self._placing[name], t)
         for label, geom in self._props.items():
             if geom >= 0:
                 self.model.geom_rgba[geom][3] = 1.0 if props[label] >= 0.5 else 0.0
         if self.update:
             mujoco.mj_kinematics(self.model, self.data)
             mujoco.mj_camlight(self.model, self.data)
+
+    # ---------------------------------------------------------------- disturbances
+
+    @property
+    def disturbing(self) -> str | None:
+        """The disturbance under way at the last ``step`` (its kind), or None."""
+        for act in self._acts:
+            if act.start <= self._t < act.end and not act.missed:
+                return act.kind
+        return None
+
+    def _act_target(self, act: _Act) -> np.ndarray | None:
+        """Where the act's index fingertip goes: on top of the object (its home when putting back)."""
+        box = self._box(act.obj)
+        if box is None:
+            return None
+        top = 0.5 * (box[0] + box[1])
+        top[2] = box[1][2] + (0.004 if act.kind == "cover_paper" else 0.008)
+        return top
+
+    def _act(self, act: _Act, t: float, pose: G.Pose, rest: G.Pose) -> G.Pose:
+        """``pose`` with ``act``'s hand where the act has it at ``t``; takes and puts back objects."""
+        if t < act.start or t >= act.end or act.missed:
+            return pose
+        arrive = act.start + act.reach_s
+        if act.hand is None:
+            target = self._act_target(act)
+            if target is None:
+                act.missed = True
+                return pose
+            act.target = target
+            act.hand = self._hand_toward(target)
+            b = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, act.obj)
+            act.home_pos = self.data.xpos[b].copy()
+            act.home_quat = self.data.xquat[b].copy()
+        assert act.target is not None and act.hand is not None
+        if act.taking and not act.taken and t >= arrive:
+            if self._touching(act):
+                act.taken = True
+                self.attach(act.obj, act.hand, blend_s=ACT_GRASP_S)
+            else:
+                act.missed = True
+                return pose
+        r = act.reach_s
+        if act.taking:
+            put = act.back + r
+            if t < arrive + ACT_GRASP_S:
+                w = _smooth((t - act.start) / r)
+            elif t < act.back:
+                w = _smooth((arrive + ACT_GRASP_S + r - t) / r)
+            elif t < put + ACT_GRASP_S:
+                w = _smooth((t - act.back) / r)
+                if t >= put and not act.placed and act.obj in self._held:
+                    act.placed = True
+                    assert act.home_pos is not None and act.home_quat is not None
+                    self._placing[act.obj] = _Placing(act.obj, t, ACT_GRASP_S, act.home_pos, act.home_quat)
+            else:
+                w = _smooth((act.end - t) / r)
+        else:
+            w = _smooth((t - act.start) / r) if t < act.back else _smooth((act.end - t) / r)
+        if w <= 0.0:
+            return pose
+        span = _Span("disturb", act.kind, act.start, act.end, r, 0.0, 0.0, 0.0, np.zeros(8))
+        ctx = self._context(span, rest)
+        return G.blend(pose, G.reach_tip(ctx, pose, act.hand, act.target, max_step=0.3), w)
+
+    def _hand_toward(self, target: np.ndarray) -> str:
+        """The hand on the target's side of the human (the human's left is the world's -y here)."""
+        local = G.rot_z(self.root.yaw).T @ (np.asarray(target, dtype=float) - np.array([self.root.x, self.root.y, 0.0]))
+        return "left" if float(local[1]) > 0.0 else "right"
+
+    def _touching(self, act: _Act) -> bool:
+        """Whether the act's index fingertip is within :data:`ACT_TOUCH_M` of its object's box."""
+        box = self._box(act.obj)
+        if box is None or act.hand is None:
+            return False
+        _, _, points = G.forward(self.dims, self.root, self._pose)
+        tip = points[5 * G.SIDES.index(act.hand) + 2]
+        gap = np.maximum(np.maximum(box[0] - tip, tip - box[1]), 0.0)
+        return float(np.linalg.norm(gap)) <= ACT_TOUCH_M
+
+    def _place(self, placing: _Placing, t: float) -> None:
+        """Glide a held object from the palm to its spot; release it there at the end."""
+        held = self._held.get(placing.name)
+        if held is None:
+            del self._placing[placing.name]
+            return
+        w = _smooth((t - placing.t0) / placing.blend_s) if placing.blend_s > 0 else 1.0
+        q = self.data.qpos[held.qadr : held.qadr + 7]
+        p = q[:3] + w * (placing.pos - q[:3])
+        quat = G.slerp(q[3:7].copy(), placing.quat, w)
+        self.data.qpos[held.qadr : held.qadr + 3] = p
+        self.data.qpos[held.qadr + 3 : held.qadr + 7] = quat
+        if w >= 1.0:
+            del self._placing[placing.name]
+            self.release(placing.name, pos=placing.pos.tolist(), quat=placing.quat.tolist())
 
     # ---------------------------------------------------------------- objects
 
@@ -692,6 +878,8 @@ class LeaderHuman:
         )
         m.body_gravcomp[b] = 1.0
         self._released_at.pop(name, None)
+        if self.on_hold is not None:
+            self.on_hold(name, f"human_{hand}")
 
     def release(self, name: str, pos: Sequence[float] | None = None, quat: Sequence[float] | None = None) -> None:
         """Stop carrying an object; the physics has it again, at rest.
@@ -713,6 +901,9 @@ class LeaderHuman:
             q[held.qadr + 3 : held.qadr + 7] = quat
         self.data.qvel[held.dadr : held.dadr + 6] = 0.0
         self._released_at[name] = self._t
+        self._placing.pop(name, None)
+        if self.on_hold is not None:
+            self.on_hold(name, None)
 
     def _follow(self, held: _Held, pos: np.ndarray, rot: np.ndarray, t: float) -> None:
         k = self._hand_index[held.hand]

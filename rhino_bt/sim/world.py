@@ -178,6 +178,8 @@ class World:
     lamp_on: bool = True
     stamp_marks: int = 0
     person: object | None = None
+    grasp: Any = None
+    """The grasp constraints (:class:`rhino_bt.sim.grasp.GraspConstraints`), updated every step."""
     _switch_armed: bool = True
     _face_touching: bool = False
     _face_apart_steps: int = 1 << 30
@@ -305,6 +307,8 @@ class World:
             self._track()
 
     def _track(self) -> None:
+        if self.grasp is not None:
+            self.grasp.update()
         if self.name != "office":
             return
         depth = self.switch_depth()
@@ -360,6 +364,8 @@ class World:
         self.layout = sample_layout(self.name, self.seed, ood=self.ood)
         _apply_layout(self)
         self.held_by.clear()
+        if self.grasp is not None:
+            self.grasp.reset()
         self.stamp_marks = 0
         self._switch_armed = True
         self._face_touching = False
@@ -711,6 +717,9 @@ def build_world(name: str, *, seed: int = 0, ood: bool = False, person: object |
                 "build_world(person=...) needs rhino_bt.sim.human.add_human, which is not available"
             ) from exc
         add_human(spec, cast(Any, person), ood=ood)
+    from rhino_bt.sim.grasp import GraspConstraints, add_grasp_welds
+
+    add_grasp_welds(spec, list(kinds))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = spec.compile()
@@ -739,5 +748,6 @@ def build_world(name: str, *, seed: int = 0, ood: bool = False, person: object |
         palm_sites={side: int(model.site(f"{side}_palm").id) for side in ("left", "right")},
     )
     world = World(name, model, data, seed, ood, binding, objects, {}, person=person)
+    world.grasp = GraspConstraints(world)
     world.reset(seed)
     return world

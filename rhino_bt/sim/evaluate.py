@@ -1,0 +1,207 @@
+"""``rhino-bt eval experts``: the manipulation experts' success rates, as the paper's table.
+
+For each manipulation skill of a scenario, over ``layouts`` table layouts x ``people`` simulated
+people, one episode of :func:`rhino_bt.sim.experts.setup.run_episode`; the table has one row per
+skill: success rate, mean time of the successful episodes (s) and the number of episodes. The
+figures are also saved as JSON (default ``runs/eval_experts_<scenario>[_ood].json``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol, TextIO
+
+from rhino_bt.scenario import Scenario, SkillKind
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
+
+
+class EpisodeOutcome(Protocol):
+    """What the evaluation needs of an episode's result."""
+
+    @property
+    def success(self) -> bool: ...
+
+    @property
+    def time_s(self) -> float: ...
+
+
+class EpisodeFn(Protocol):
+    """``run_episode(scenario, skill_name, *, layout_seed, person_seed, ood, max_s=None)``."""
+
+    def __call__(
+        self, scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool
+    ) -> EpisodeOutcome: ...
+
+
+@dataclass(frozen=True)
+class SkillRow:
+    """One row of the table."""
+
+    skill: str
+    n: int
+    successes: int
+    mean_time_s: float | None
+
+    @property
+    def rate(self) -> float:
+        """Success rate in [0, 1]."""
+        return self.successes / self.n if self.n else 0.0
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON form."""
+        return {
+            "skill": self.skill,
+            "n": self.n,
+            "successes": self.successes,
+            "success_rate": self.rate,
+            "mean_time_s": self.mean_time_s,
+        }
+
+
+def manipulation_skills(scenario: Scenario) -> list[str]:
+    """The scenario's manipulation skills, in file order."""
+    return [name for name, skill in scenario.skills.items() if skill.kind is SkillKind.MANIPULATION]
+
+
+def progress_bar(done: int, total: int, label: str, out: TextIO, width: int = 30) -> None:
+    """Redraw a text progress bar on ``out`` (a terminal's stderr)."""
+    filled = int(width * done / total) if total else width
+    out.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<28}")
+    if done >= total:
+        out.write("\n")
+    out.flush()
+
+
+def evaluate(
+    scenario: Scenario,
+    episode: EpisodeFn,
+    *,
+    layouts: int = 40,
+    people: int = 1,
+    ood: bool = False,
+    skills: Sequence[str] | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> list[SkillRow]:
+    """Run every (skill, layout, person) episode and sum up per skill.
+
+    Args:
+        scenario: the scenario.
+        episode: the episode function (``run_episode``).
+        layouts: layout seeds 0 .. layouts-1.
+        people: person seeds 0 .. people-1.
+        ood: out-of-distribution scenes.
+        skills: the skills to run (default: every manipulation skill).
+        progress: called (done, total, label) after each episode.
+
+    Returns:
+        One row per skill, in order.
+    """
+    names = list(skills) if skills is not None else manipulation_skills(scenario)
+    total = len(names) * layouts * people
+    done = 0
+    rows = []
+    for name in names:
+        times: list[float] = []
+        ok = 0
+        for layout in range(layouts):
+            for person in range(people):
+                result = episode(scenario, name, layout_seed=layout, person_seed=person, ood=ood)
+                if result.success:
+                    ok += 1
+                    times.append(float(result.time_s))
+                done += 1
+                if progress is not None:
+                    progress(done, total, name)
+        mean = sum(times) / len(times) if times else None
+        rows.append(SkillRow(name, layouts * people, ok, mean))
+    return rows
+
+
+def format_table(rows: Sequence[SkillRow], title: str = "") -> str:
+    """The table: skill | success rate | mean time s | n."""
+    width = max([len("skill"), *(len(r.skill) for r in rows)])
+    lines = [title] if title else []
+    lines.append(f"{'skill':<{width}} | success rate | mean time s |    n")
+    lines.append(f"{'-' * width}-|--------------|-------------|-----")
+    for r in rows:
+        mean = "-" if r.mean_time_s is None or math.isnan(r.mean_time_s) else f"{r.mean_time_s:.1f}"
+        lines.append(f"{r.skill:<{width}} | {100 * r.rate:11.1f}% | {mean:>11} | {r.n:4d}")
+    n = sum(r.n for r in rows)
+    ok = sum(r.successes for r in rows)
+    if rows:
+        lines.append(f"{'all':<{width}} | {100 * ok / n if n else 0.0:11.1f}% | {'':>11} | {n:4d}")
+    return "\n".join(lines)
+
+
+def default_json_path(scenario: str, ood: bool) -> Path:
+    """``runs/eval_experts_<scenario>[_ood].json``."""
+    return Path("runs") / f"eval_experts_{scenario}{'_ood' if ood else ''}.json"
+
+
+def _real_episode() -> EpisodeFn:
+    from rhino_bt.sim.experts.setup import run_episode
+
+    fn: EpisodeFn = run_episode
+    return fn
+
+
+def eval_experts_command(
+    scenario_name: str,
+    *,
+    layouts: int = 40,
+    people: int = 1,
+    ood: bool = False,
+    json_path: str | Path | None = None,
+    episode: EpisodeFn | None = None,
+    out: TextIO | None = None,
+    err: TextIO | None = None,
+) -> int:
+    """``rhino-bt eval experts``: run, print the table, save the JSON; returns 0.
+
+    Args:
+        scenario_name: ``dining`` or ``office`` (``scenarios/<name>.yaml``), or a YAML path.
+        layouts: how many layout seeds.
+        people: how many person seeds.
+        ood: out-of-distribution scenes.
+        json_path: where to save (default :func:`default_json_path`).
+        episode: the episode function (default: the experts' ``run_episode``).
+        out: where the table goes (stdout).
+        err: where the progress bar goes (stderr).
+    """
+    from rhino_bt.dsl import load_scenario
+
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    path = Path(scenario_name)
+    if path.suffix not in (".yaml", ".yml"):
+        path = SCENARIO_DIR / f"{scenario_name}.yaml"
+    scenario = load_scenario(str(path))
+    fn = episode if episode is not None else _real_episode()
+    rows = evaluate(
+        scenario,
+        fn,
+        layouts=layouts,
+        people=people,
+        ood=ood,
+        progress=lambda d, t, label: progress_bar(d, t, label, err),
+    )
+    title = f"{scenario.id}{' (O.O.D.)' if ood else ''}: {layouts} layouts x {people} people"
+    print(format_table(rows, title), file=out)
+    target = Path(json_path) if json_path is not None else default_json_path(scenario.id, ood)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "scenario": scenario.id,
+        "ood": ood,
+        "layouts": layouts,
+        "people": people,
+        "skills": [r.as_dict() for r in rows],
+    }
+    target.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+    print(f"saved: {target}", file=out)
+    return 0

@@ -1,0 +1,338 @@
+"""The scripted expert's machinery: phases of smooth joint-space moves, IK targets, progress, reactions.
+
+An expert is a :class:`ScriptedExpert` subclass whose :meth:`ScriptedExpert.plan` is a generator of
+:class:`Phase` objects. Each phase is made when the previous one ends, so it reads the world as it
+is then (object poses from the simulator, inverse kinematics on pinocchio's model through
+:func:`rhino_bt.sim.standin.solve_reach`). A phase moves the commanded joints from where the last
+one left them to its target along a minimum-jerk curve whose duration keeps every joint within
+``speed`` x its velocity limit, then holds the target until its ``until`` condition holds (or
+``wait_s`` passed).
+
+Progress is the share of phases done, scaled to :data:`PROGRESS_CAP` (below every success
+threshold), and 1.0 once the skill's success check (:data:`rhino_bt.sim.success.SUCCESS_CHECKS`)
+holds: the tree's success is the world's success.
+
+**Reactions (the hook for in-skill interruptions).** ``reactions`` is a list of
+:class:`Reaction`: each tick, an inactive reaction whose ``trigger(expert)`` is true becomes active
+(``expert.reacting`` = its name, logged in ``expert.reaction_log``); ``withdraw`` reactions move
+the arm(s) back to the start pose with the hand open, ``freeze`` reactions hold the commanded
+pose. When ``resume(expert)`` is true the reaction ends and the plan starts over (``withdraw``) or
+goes on from where it stopped (``freeze``).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rhino_bt.backends.base import Observation
+from rhino_bt.policies.base import PolicyInput, PolicyOutput
+from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.scenario import Skill
+from rhino_bt.sim.standin import look_at, solve_reach
+from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.world import World
+
+log = logging.getLogger(__name__)
+
+PROGRESS_CAP = 0.8
+"""Progress never passes this until the success check holds (thresholds are 0.85)."""
+HAND_CLOSED = np.array([1.1, 0.5, 1.6, 1.6, 1.6, 1.6])
+"""Finger targets of a closed hand (profile hand order)."""
+HAND_PINCH = np.array([1.1, 0.45, 1.3, 1.3, 0.3, 0.3])
+"""Finger targets for a thin object (thumb and two fingers)."""
+HAND_OPEN = np.zeros(6)
+RAISE_Z = 1.12
+"""A hand below this height (m, world) is lifted over the table edge first."""
+IK_TOL_M = 0.01
+"""An IK solution this close to its target (m) is taken without trying other seeds."""
+_IK_SEEDS = (
+    np.array([-0.8, 0.2, 0.0, 1.2, 0.0]),
+    np.array([-1.2, 0.1, 0.0, 1.8, 0.0]),
+    np.array([-0.5, 0.3, 0.3, 0.6, 0.0]),
+    np.array([-1.6, 0.2, 0.0, 1.0, 0.0]),
+    np.array([-0.3, 0.1, 0.0, 0.2, 0.0]),
+)
+
+
+@dataclass
+class Phase:
+    """One smooth move of the commanded joints (module docstring).
+
+    Args:
+        name: for logs.
+        target: the full joint target (profile order).
+        min_s: the shortest duration of the move.
+        speed: the share of the velocity limits the move may use.
+        until: after the move, wait until this holds (None: go on at once).
+        wait_s: the longest wait for ``until`` after the move.
+        hold_s: always hold the target this long after the move.
+    """
+
+    name: str
+    target: np.ndarray
+    min_s: float = 0.4
+    speed: float = 0.25
+    until: Callable[[], bool] | None = None
+    wait_s: float = 2.0
+    hold_s: float = 0.0
+    early: bool = False
+    """End the phase as soon as ``until`` holds, even mid-move."""
+
+
+@dataclass
+class Reaction:
+    """An in-skill reaction (module docstring).
+
+    Args:
+        name: what it reacts to (e.g. ``human_took_can``).
+        trigger: ``trigger(expert)`` starts it.
+        resume: ``resume(expert)`` ends it.
+        mode: ``withdraw`` (back to the start pose, hand open, then the plan starts over) or
+            ``freeze`` (hold, then go on).
+    """
+
+    name: str
+    trigger: Callable[[ScriptedExpert], bool]
+    resume: Callable[[ScriptedExpert], bool]
+    mode: str = "withdraw"
+    open_hand: bool = True
+    """A withdrawal opens the skill's hand(s) (False: keeps holding, e.g. the stamp)."""
+
+
+@dataclass
+class _Run:
+    phase: Phase
+    start_q: np.ndarray
+    t0: float
+    duration: float
+
+
+class ScriptedExpert:
+    """A scripted expert skill (module docstring): a Policy.
+
+    Args:
+        world: the simulated world (read for object poses and the grasp registry).
+        kinematics: the robot's pinocchio model.
+        profile: the robot profile.
+        skill_name: the skill it runs (its success check).
+        human: the ``LeaderHuman`` across the table, or None.
+    """
+
+    expected_phases = 6
+    """How many phases the plan has (the progress scale)."""
+    arms: tuple[str, ...] = ("right",)
+
+    def __init__(
+        self, world: World, kinematics: H1Kinematics, profile: RobotProfile, skill_name: str, human: Any = None
+    ) -> None:
+        self.world = world
+        self.kinematics = kinematics
+        self.profile = profile
+        self.skill_name = skill_name
+        self.human = human
+        self.check = SUCCESS_CHECKS[skill_name]
+        self.pelvis = np.asarray(world.data.xpos[world.model.body("pelvis").id]).copy()
+        self.reactions: list[Reaction] = []
+        self.reacting: str | None = None
+        """The name of the active reaction, or None."""
+        self.reaction_log: list[tuple[float, str, str]] = []
+        """(sim time, reaction name, ``start`` / ``end``)."""
+        self.start_pose = np.zeros(profile.n_joints)
+        self.start: SkillStart | None = None
+        self.done_phases = 0
+        self._plan: Iterator[Phase] | None = None
+        self._run: _Run | None = None
+        self._cmd = np.zeros(profile.n_joints)
+        self._finished = False
+        self._reaction: Reaction | None = None
+        self._t = 0.0
+
+    # ------------------------------------------------------------------ helpers
+
+    def now(self) -> float:
+        """Simulation time (s)."""
+        return float(self.world.data.time)
+
+    def q(self) -> np.ndarray:
+        """The last commanded joint vector (a copy): where the next phase starts."""
+        out: np.ndarray = self._cmd.copy()
+        return out
+
+    def palm_of(self, q: np.ndarray, side: str) -> np.ndarray:
+        """World position of the ``side`` palm site at joints ``q`` (forward kinematics)."""
+        p: np.ndarray = self.kinematics.link_frames(q)[f"{side}_palm"][:3, 3] + self.pelvis
+        return p
+
+    def reach(self, q: np.ndarray, side: str, point: np.ndarray, iterations: int = 120) -> np.ndarray:
+        """``q`` with the ``side`` arm solved to put its palm site at the world ``point``.
+
+        Damped least squares (:func:`rhino_bt.sim.standin.solve_reach`) from ``q`` first, then
+        from a few seed poses when that stalls more than :data:`IK_TOL_M` away; the closest wins.
+        """
+        target = np.asarray(point, dtype=float) - self.pelvis
+        best = solve_reach(self.kinematics, self.profile, q, side, target, iterations=iterations)
+        err = float(np.linalg.norm(self.palm_of(best, side) - point))
+        if err <= IK_TOL_M:
+            return best
+        sl = self.profile.arm_group(side).slice
+        sign = np.array([1.0, 1.0, 1.0, 1.0, 1.0]) if side == "left" else np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+        for seed in _IK_SEEDS:
+            q0 = q.copy()
+            q0[sl] = seed * sign
+            cand = solve_reach(self.kinematics, self.profile, q0, side, target, iterations=iterations)
+            e = float(np.linalg.norm(self.palm_of(cand, side) - point))
+            if e < err:
+                best, err = cand, e
+            if err <= IK_TOL_M:
+                break
+        return best
+
+    def hand(self, q: np.ndarray, side: str, fingers: np.ndarray) -> np.ndarray:
+        """``q`` with the ``side`` hand's six joints set."""
+        out: np.ndarray = q.copy()
+        out[self.profile.groups[f"{side}_hand"].slice] = fingers
+        return out
+
+    def look(self, q: np.ndarray, point: np.ndarray) -> np.ndarray:
+        """``q`` with the head turned to the world ``point``."""
+        out: np.ndarray = look_at(self.profile, q, np.asarray(point) - self.pelvis)
+        return out
+
+    def arm_from(self, q: np.ndarray, side: str, source: np.ndarray) -> np.ndarray:
+        """``q`` with the ``side`` arm's joints copied from ``source``."""
+        out: np.ndarray = q.copy()
+        sl = self.profile.arm_group(side).slice
+        out[sl] = source[sl]
+        return out
+
+    def obj(self, name: str) -> np.ndarray:
+        """An object's world position."""
+        return self.world.object_pos(name)
+
+    def holds(self, side: str, name: str) -> bool:
+        """Whether the ``side`` robot hand's grasp holds ``name``."""
+        g = self.world.grasp
+        return bool(g is not None and g.holding(f"robot_{side}") == name)
+
+    def success(self) -> bool:
+        """The skill's success check now."""
+        return self.start is not None and bool(self.check(self.world, self.start))
+
+    def raise_phases(self, q: np.ndarray, sides: tuple[str, ...]) -> Iterator[Phase]:
+        """Lift each hand that hangs below the table level over the table edge first
+        (a joint-space line from the hanging arm to the table would go under the table)."""
+        for side in sides:
+            if self.palm_of(q, side)[2] < RAISE_Z:
+                y = 0.25 if side == "left" else -0.25
+                q = self.reach(q, side, np.array([0.18, y, RAISE_Z + 0.05]))
+                yield Phase(f"raise_{side}", q, min_s=0.6)
+
+    def obj_dof(self, name: str) -> slice:
+        """The ``qvel`` slice of a free object's joint."""
+        m = self.world.model
+        dof = int(m.jnt_dofadr[m.body_jntadr[self.world.objects[name].body_id]])
+        return slice(dof, dof + 6)
+
+    def plan(self) -> Iterator[Phase]:
+        """The skill's phases (overridden by each expert)."""
+        yield Phase("hold", self.q(), min_s=1.0)
+
+    # ------------------------------------------------------------------ Policy
+
+    def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
+        """The skill starts: snapshot the world, start the plan from the measured pose."""
+        self.start_pose = np.asarray(start_pose, dtype=float).copy()
+        self._cmd = self.start_pose.copy()
+        self.start = SkillStart.capture(self.world)
+        self.done_phases = 0
+        self._plan = self.plan()
+        self._run = None
+        self._finished = False
+        self._reaction = None
+        self.reacting = None
+
+    def _next(self, t: float) -> None:
+        assert self._plan is not None
+        try:
+            phase = next(self._plan)
+        except StopIteration:
+            self._run = None
+            self._finished = True
+            return
+        self._run = _Run(phase, self._cmd.copy(), t, self._duration(phase))
+
+    def _duration(self, phase: Phase) -> float:
+        """The move's duration: every arm and head joint within ``speed`` x its limit, fingers
+        within their (low) limit."""
+        speed = np.full(self.profile.n_joints, phase.speed)
+        for side in ("left", "right"):
+            speed[self.profile.groups[f"{side}_hand"].slice] = 1.0
+        span = np.abs(phase.target - self._cmd) / (self.profile.velocity * speed)
+        return max(phase.min_s, float(span.max()) if span.size else 0.0)
+
+    def _react(self, t: float) -> None:
+        if self._reaction is not None:
+            if self._reaction.resume(self):
+                self.reaction_log.append((self.now(), self._reaction.name, "end"))
+                mode = self._reaction.mode
+                self._reaction, self.reacting = None, None
+                if mode == "withdraw":
+                    self._plan = self.plan()
+                    self.done_phases = 0
+                    self._finished = False
+                    self._next(t)
+                elif self._run is not None:
+                    r = self._run
+                    self._run = _Run(r.phase, self._cmd.copy(), t, r.duration)
+            return
+        for reaction in self.reactions:
+            if reaction.trigger(self):
+                self._reaction, self.reacting = reaction, reaction.name
+                self.reaction_log.append((self.now(), reaction.name, "start"))
+                log.info("%s: reaction %s", self.skill_name, reaction.name)
+                if reaction.mode == "withdraw":
+                    target = self.start_pose.copy()
+                    for side in self.arms:
+                        sl = self.profile.groups[f"{side}_hand"].slice
+                        target[sl] = HAND_OPEN if reaction.open_hand else self._cmd[sl]
+                    phase = Phase(f"withdraw:{reaction.name}", target, min_s=0.6, speed=0.3)
+                    self._run = _Run(phase, self._cmd.copy(), t, self._duration(phase))
+                return
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        """Joint targets along the current phase; progress as in the module docstring."""
+        t = inputs.elapsed_s
+        if self._plan is None:
+            raise RuntimeError("step() before reset()")
+        self._react(t)
+        if self._reaction is not None and self._reaction.mode == "freeze":
+            return PolicyOutput(self._cmd.copy(), self._progress())
+        if self._run is None and not self._finished and self._reaction is None:
+            self._next(t)
+        run = self._run
+        if run is not None:
+            s = 1.0 if run.duration <= 0 else min(1.0, (t - run.t0) / run.duration)
+            w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+            self._cmd = run.start_q + w * (run.phase.target - run.start_q)
+            after = t - run.t0 - run.duration
+            early = run.phase.early and run.phase.until is not None and run.phase.until()
+            if early and self._reaction is None:
+                self.done_phases += 1
+                self._run = None
+            elif s >= 1.0 and after >= run.phase.hold_s and self._reaction is None:
+                until = run.phase.until
+                if until is None or until() or after >= run.phase.wait_s + run.phase.hold_s:
+                    self.done_phases += 1
+                    self._run = None
+        return PolicyOutput(self.profile.clamp(self._cmd), self._progress())
+
+    def _progress(self) -> float:
+        if self.success():
+            return 1.0
+        return min(PROGRESS_CAP, PROGRESS_CAP * self.done_phases / max(1, self.expected_phases))

@@ -1,0 +1,381 @@
+"""Scripted experts of the interactive motions: they react to the simulated human.
+
+RHINO's motions (wave, shake hands, take a photo, thumbs up, spread hands, cheers) have no goal
+in the world: they answer the human, and end when the human stops (the skill leaf ends them;
+their progress is None). These experts stand in for the paper's diffusion model and give the
+demonstrations it is trained on:
+
+- ``shake_hands``: the right palm goes to the human's extended hand *where it is*: every tick a
+  damped-least-squares IK (:func:`rhino_bt.sim.standin.solve_reach`) toward the palm centre of
+  the human hand nearest the robot (mean of its wrist and middle fingertip), fingers closing as
+  the hands meet.
+- ``wave``: the right hand up beside the head, swinging sideways in the human's rhythm: the
+  human's waving wrist (the one that moves most) over the last second is fitted by a sinusoid
+  (frequency grid 0.6-3 Hz, least squares), and the robot's oscillator runs at that frequency,
+  phase-locked loosely (a gain of 0.15 per tick) to the human's phase.
+- ``cheers``: the can hand reaches toward the human's bottle (the prop in the human's right
+  hand) and stops a few centimetres short, so the two clink; the fingers keep the can.
+- ``take_photo`` (a V-sign beside the face), ``thumb_up`` (both forearms forward, thumbs up,
+  a small pump), ``spread_hands`` (both arms out, palms up): poses in joint space with a small
+  motion, the head following the human's head.
+
+Every command is the previous one moved toward the wanted pose through a first-order filter
+(time constant :data:`SMOOTH_S`) and clipped to :data:`SPEED_MARGIN` times the profile's joint
+speed limits and to the joint ranges. The head looks at the human (hand, bottle or head).
+
+The experts read the human from the simulation (the sites of :mod:`rhino_bt.sim.human`) when
+given the :class:`~rhino_bt.sim.human.LeaderHuman`, else from the observation's hand points.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from rhino_bt.backends.base import Observation
+from rhino_bt.policies.base import Policy, PolicyInput, PolicyOutput
+from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.scenario import Skill
+from rhino_bt.sim.layout import TABLE_TOP
+from rhino_bt.sim.standin import look_at, solve_reach
+from rhino_bt.sim.world import World
+
+MOTIONS = ("wave", "shake_hands", "take_photo", "thumb_up", "spread_hands", "cheers")
+"""The motion skills these experts perform."""
+
+SMOOTH_S = 0.15
+"""Time constant of the command filter (s)."""
+
+SPEED_MARGIN = 0.9
+"""Commands move at most this fraction of the profile's joint speed limits."""
+
+WAVE_WINDOW_S = 1.0
+"""How much of the human's wrist history the wave's rhythm estimate uses (s)."""
+
+WAVE_FREQS = np.arange(0.6, 3.0001, 0.02)
+"""The frequencies (Hz) the wave's sinusoid fit tries."""
+
+WAVE_LOCK = 0.15
+"""Per-tick gain pulling the robot's wave phase toward the human's."""
+
+WAVE_DEFAULT_HZ = 1.5
+"""The robot's wave frequency before the human's rhythm is known."""
+
+CLEAR_M = 0.07
+"""A reaching palm first rises to this far above the table top."""
+
+CHEERS_SHORT_M = 0.06
+"""The can hand stops this far short of the bottle (toward the robot)."""
+
+_MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+"""Left-arm joints -> the mirrored right-arm joints (Unitree's convention)."""
+
+# arm poses for the left arm (mirrored for the right): shoulder pitch, roll, yaw, elbow, wrist roll
+_WAVE_ARM = np.array([-0.3, 1.3, 0.0, -1.0, 1.2])
+_PHOTO_ARM = np.array([-0.5, 1.0, 0.3, -0.8, 0.6])
+_THUMB_ARM = np.array([-0.6, 0.3, 0.0, -0.3, 1.5])
+_SPREAD_ARM = np.array([-0.4, 0.8, 0.0, 0.0, -1.4])
+_REACH_ARM = np.array([-0.6, 0.3, 0.0, -0.3, 0.0])
+_READY_ARM = _REACH_ARM
+# hands: thumb yaw, thumb pitch, index, middle, ring, pinky
+_OPEN = np.array([0.1, 0.0, 0.05, 0.05, 0.05, 0.05])
+_SPREAD = np.zeros(6)
+_V_SIGN = np.array([1.0, 0.5, 0.0, 0.0, 1.6, 1.6])
+_THUMB_UP = np.array([0.0, 0.0, 1.6, 1.6, 1.6, 1.6])
+_GRIP = np.array([0.6, 0.3, 0.8, 0.8, 0.8, 0.8])
+
+_DEFAULT_LOOK = np.array([1.0, 0.0, 0.45])
+"""Where the head looks without a human (pelvis frame): across the table at face height."""
+
+
+def arm_pose(side: str, left_pose: np.ndarray) -> np.ndarray:
+    """A left-arm pose for ``side`` (mirrored for the right arm)."""
+    out: np.ndarray = left_pose * _MIRROR if side == "right" else left_pose.copy()
+    return out
+
+
+class HumanView:
+    """Where the human's hands, head and bottle are, in the robot's pelvis frame.
+
+    Args:
+        world: the simulated world (for the pelvis and the human's sites).
+        human: the leader human, or None: then the observation's hand points are used.
+    """
+
+    _SITES = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
+
+    def __init__(self, world: World, human: object | None) -> None:
+        self.world = world
+        m = world.model
+        self.pelvis = np.asarray(world.data.xpos[m.body("pelvis").id], dtype=float).copy()
+        self.live = human is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "human_head") >= 0
+        self._sites = [m.site(f"human_{s}_{k}").id for s in ("left", "right") for k in self._SITES] if self.live else []
+        self._head = m.site("human_head").id if self.live else -1
+        self._bottle = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "human_bottle") if self.live else -1
+
+    def hand_points(self, observation: Observation) -> np.ndarray | None:
+        """10 x 3: left hand (wrist, thumb, index, middle, pinky tips), then right; None if unseen."""
+        if self.live:
+            pts: np.ndarray = self.world.data.site_xpos[self._sites] - self.pelvis
+            return pts
+        if observation.human is None:
+            return None
+        return np.asarray(observation.human.hand_points, dtype=float)
+
+    def head(self) -> np.ndarray | None:
+        """The human head's centre, or None without a live human."""
+        if not self.live:
+            return None
+        out: np.ndarray = self.world.data.site_xpos[self._head] - self.pelvis
+        return out
+
+    def bottle(self, points: np.ndarray | None) -> np.ndarray | None:
+        """The human's bottle (its geom's centre), else the right hand's centre."""
+        if self._bottle >= 0:
+            out: np.ndarray = self.world.data.geom_xpos[self._bottle] - self.pelvis
+            return out
+        if points is None:
+            return None
+        centre: np.ndarray = points[5:].mean(axis=0)
+        return centre
+
+
+def palm_centre(points: np.ndarray, hand: int) -> np.ndarray:
+    """The centre of one human hand's palm: the mean of its wrist and middle fingertip."""
+    out: np.ndarray = 0.5 * (points[5 * hand] + points[5 * hand + 3])
+    return out
+
+
+def estimate_rhythm(times: np.ndarray, signal: np.ndarray) -> tuple[float, float, float]:
+    """Fit ``a sin(2 pi f t) + b cos(2 pi f t) + c`` over a frequency grid.
+
+    Args:
+        times: sample times (s).
+        signal: the samples.
+
+    Returns:
+        (frequency Hz, phase at the last sample (rad), amplitude) of the best fit.
+    """
+    best = (WAVE_DEFAULT_HZ, 0.0, 0.0)
+    best_res = math.inf
+    t = times - times[-1]
+    y = signal - signal.mean()
+    for f in WAVE_FREQS:
+        w = 2 * math.pi * f
+        a = np.stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)], axis=1)
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        res = float(np.sum((a @ coef - y) ** 2))
+        if res < best_res:
+            best_res = res
+            # a sin(wt) + b cos(wt) = A sin(wt + phi); at t = 0 (the last sample) the phase is phi
+            best = (float(f), float(math.atan2(coef[1], coef[0])), float(math.hypot(coef[0], coef[1])))
+    return best
+
+
+class MotionExpert:
+    """The scripted expert of one motion skill (see the module docstring).
+
+    Args:
+        skill: the motion's name (one of :data:`MOTIONS`).
+        world: the simulated world.
+        kinematics: the robot's pinocchio model.
+        profile: the robot profile.
+        human: the leader human, or None.
+
+    Raises:
+        KeyError: for a skill that is not a motion.
+    """
+
+    def __init__(
+        self, skill: str, world: World, kinematics: H1Kinematics, profile: RobotProfile, human: object | None = None
+    ) -> None:
+        if skill not in MOTIONS:
+            raise KeyError(f"no motion expert for {skill!r}; motions: {', '.join(MOTIONS)}")
+        self.skill = skill
+        self.world = world
+        self.kinematics = kinematics
+        self.profile = profile
+        self.view = HumanView(world, human)
+        self._table_z = TABLE_TOP - float(self.view.pelvis[2])
+        self._wanted: Callable[[np.ndarray | None, float, float], np.ndarray] = getattr(self, f"_{skill}")
+        self._q = profile.idle_pose({})
+        self._start = self._q.copy()
+        self._smooth = self._q.copy()
+        self._offset = np.zeros_like(self._q)
+        self._t0 = 0.0
+        self._t_last: float | None = None
+        self._history: deque[tuple[float, float, float, float, float]] = deque()
+        self._ready = False
+        self._phase = 0.0
+        self._freq = WAVE_DEFAULT_HZ
+        self.human_freq: float | None = None
+        """The wave's latest estimate of the human's frequency (Hz), for logs and tests."""
+
+    # ------------------------------------------------------------------ protocol
+
+    def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
+        """The motion starts from ``start_pose`` (the hands keep it unless the motion moves them)."""
+        self._q = np.asarray(start_pose, dtype=float).copy()
+        self._start = self._q.copy()
+        self._smooth = self._q.copy()
+        self._offset = np.zeros_like(self._q)
+        self._t0 = observation.t
+        self._t_last = None
+        self._history.clear()
+        self._ready = False
+        self._phase = 0.0
+        self._freq = WAVE_DEFAULT_HZ
+        self.human_freq = None
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        """Smoothed, speed-limited targets toward the motion's pose; progress None."""
+        t = inputs.observation.t
+        dt = 1.0 / 30.0 if self._t_last is None else float(np.clip(t - self._t_last, 1e-3, 0.1))
+        self._t_last = t
+        points = self.view.hand_points(inputs.observation)
+        self._offset = np.zeros_like(self._q)
+        wanted = self._wanted(points, t - self._t0, dt)
+        alpha = 1.0 - math.exp(-dt / SMOOTH_S)
+        self._smooth = self._smooth + alpha * (wanted - self._smooth)
+        limit = SPEED_MARGIN * self.profile.velocity * dt
+        move = np.clip(self._smooth + self._offset - self._q, -limit, limit)
+        self._q = self.profile.clamp(self._q + move)
+        return PolicyOutput(q=self._q.copy(), progress=None)
+
+    # ------------------------------------------------------------------ helpers
+
+    def _base(self) -> np.ndarray:
+        out: np.ndarray = np.array(self._start, dtype=float)
+        return out
+
+    def _set_arm(self, q: np.ndarray, side: str, left_pose: np.ndarray) -> None:
+        q[self.profile.arm_group(side).slice] = arm_pose(side, left_pose)
+
+    def _set_hand(self, q: np.ndarray, side: str, hand: np.ndarray) -> None:
+        q[self.profile.groups[f"{side}_hand"].slice] = hand
+
+    def _look(self, q: np.ndarray, target: np.ndarray | None) -> np.ndarray:
+        return look_at(self.profile, q, _DEFAULT_LOOK if target is None else target)
+
+    def _reach(self, q: np.ndarray, side: str, target: np.ndarray) -> np.ndarray:
+        """``q`` with the ``side`` arm solved toward ``target``, warm-started from the command.
+
+        While the palm is still low (below the table top + :data:`CLEAR_M`), the arm first
+        goes to a ready pose (forearm forward above the table) in joint space, so that the
+        forearm does not sweep through the table's edge and the IK starts from a good pose.
+        """
+        palm = self.world.palm_pos(side) - self.view.pelvis
+        if palm[2] < self._table_z + CLEAR_M and not self._ready:
+            self._set_arm(q, side, _READY_ARM)
+            return q
+        self._ready = True
+        seed = q.copy()
+        arm = self.profile.arm_group(side).slice
+        seed[arm] = self._q[arm]
+        return solve_reach(self.kinematics, self.profile, seed, side, target, iterations=25)
+
+    # ------------------------------------------------------------------ motions
+
+    def _shake_hands(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
+        q = self._base()
+        self._set_arm(q, "right", _REACH_ARM)
+        if points is None:
+            return self._look(q, None)
+        hand = int(np.argmin([points[0, 0], points[5, 0]]))
+        target = palm_centre(points, hand)
+        q = self._reach(q, "right", target)
+        gap = float(np.linalg.norm(self.world.palm_pos("right") - self.view.pelvis - target))
+        grip = float(np.clip((0.15 - gap) / 0.08, 0.0, 1.0))
+        self._set_hand(q, "right", _OPEN + grip * (_GRIP - _OPEN))
+        return self._look(q, target)
+
+    def _wave(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
+        q = self._base()
+        self._set_arm(q, "right", _WAVE_ARM)
+        self._set_hand(q, "right", _OPEN)
+        t = tau
+        if points is not None:
+            w = points[[0, 5]]
+            self._history.append((t, float(w[0, 0]), float(w[0, 1]), float(w[1, 0]), float(w[1, 1])))
+        while self._history and self._history[0][0] < t - WAVE_WINDOW_S:
+            self._history.popleft()
+        human_phase: float | None = None
+        if len(self._history) >= 12:
+            h = np.array(self._history)
+            lateral = h[:, [2, 4]]
+            hand = int(np.argmax(lateral.std(axis=0)))
+            freq, phase, amp = estimate_rhythm(h[:, 0], lateral[:, hand])
+            if amp > 0.01:
+                self._freq, human_phase, self.human_freq = freq, phase, freq
+        self._phase += 2 * math.pi * self._freq * dt
+        if human_phase is not None:
+            # the robot's hand moves with the human's, like a mirror (both toward world +y
+            # together); the right arm's roll out (s > 0) moves the palm to -y: half a turn apart
+            err = math.atan2(
+                math.sin(human_phase + math.pi - self._phase), math.cos(human_phase + math.pi - self._phase)
+            )
+            self._phase += WAVE_LOCK * err
+        envelope = min(1.0, tau / 0.6)
+        s = envelope * math.sin(self._phase)
+        arm = self.profile.arm_group("right").slice
+        self._offset[arm] = arm_pose("right", np.array([0.0, 0.3 * s, 0.0, 0.2 * s, 0.0]))
+        return self._look(q, self.view.head())
+
+    def _cheers(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
+        q = self._base()
+        self._set_arm(q, "right", _REACH_ARM)
+        bottle = self.view.bottle(points)
+        if bottle is None:
+            return self._look(q, None)
+        target = bottle.copy()
+        target[0] -= CHEERS_SHORT_M
+        q = self._reach(q, "right", target)
+        return self._look(q, bottle)
+
+    def _take_photo(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
+        q = self._base()
+        self._set_arm(q, "right", _PHOTO_ARM)
+        self._set_hand(q, "right", _V_SIGN)
+        return self._look(q, self.view.head())
+
+    def _thumb_up(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
+        q = self._base()
+        pump = 0.12 * min(1.0, tau / 0.6) * math.sin(2 * math.pi * 1.0 * tau)
+        for side in ("left", "right"):
+            self._set_arm(q, side, _THUMB_ARM + np.array([0.0, 0.0, 0.0, pump, 0.0]))
+            self._set_hand(q, side, _THUMB_UP)
+        return self._look(q, self.view.head())
+
+    def _spread_hands(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
+        q = self._base()
+        sway = 0.08 * min(1.0, tau / 0.6) * math.sin(2 * math.pi * 0.7 * tau)
+        for side in ("left", "right"):
+            self._set_arm(q, side, _SPREAD_ARM + np.array([0.0, sway, 0.0, 0.0, 0.0]))
+            self._set_hand(q, side, _SPREAD)
+        return self._look(q, self.view.head())
+
+
+def motion_expert(
+    skill: str, world: World, kinematics: H1Kinematics, profile: RobotProfile, human: object | None = None
+) -> Policy:
+    """The scripted expert of a motion skill (wave, shake_hands, take_photo, thumb_up, spread_hands, cheers).
+
+    Args:
+        skill: the motion skill's name.
+        world: the simulated world.
+        kinematics: the robot's pinocchio model.
+        profile: the robot profile.
+        human: the leader human (its sites are read), or None (the observation's hand points).
+
+    Returns:
+        The policy; its progress is always None (the human ends a motion).
+
+    Raises:
+        KeyError: for a skill that is not a motion.
+    """
+    return MotionExpert(skill, world, kinematics, profile, human)

@@ -1,0 +1,191 @@
+"""Episodes of one skill driven by its expert: the start state, and one run at 30 Hz.
+
+- :func:`prepare_start` puts a freshly built world into a state the skill can start from. For a
+  skill that starts holding something (place_can, place_sponge, place_stamp, stamp_paper), it
+  runs the forward expert (pick_can, ...) in the physics first: the object is grasped by the
+  grasp constraint, never put into the hand by setting its pose. Skills that start from the
+  layout need nothing.
+- :func:`run_episode` builds the world for one layout and person, prepares the start, and runs
+  the skill's expert at the scenario's rate (``world.step`` substeps, the human posed idle)
+  until the policy's progress passes the success threshold after the warm-up, or the skill's
+  ``timeout_s``. Success is the skill's success check (:data:`rhino_bt.sim.success.SUCCESS_CHECKS`)
+  at that moment; a periodic skill (threshold 1.0, e.g. brush_with_sponge) succeeds when its
+  check holds at the timeout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rhino_bt.backends.base import Observation, RobotState
+from rhino_bt.policies.base import Policy, PolicyInput
+from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.scenario import Scenario, Skill
+from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.world import TIMESTEP, World, build_world
+
+SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
+
+PREREQUISITES: dict[str, tuple[str, ...]] = {
+    "place_can": ("pick_can",),
+    "place_sponge": ("pick_sponge",),
+    "place_stamp": ("pick_stamp",),
+    "stamp_paper": ("pick_stamp",),
+}
+"""Skill -> the forward skills run (in the physics) before it can start."""
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One episode of one skill.
+
+    Args:
+        skill: the skill.
+        success: its success check held when it ended.
+        time_s: how long the skill ran (s).
+        progress: the last progress value.
+        timed_out: it ran to its timeout.
+        prepared: the start state was reached (False: the prerequisite failed; not run).
+        reactions: the expert's reaction log.
+    """
+
+    skill: str
+    success: bool
+    time_s: float
+    progress: float
+    timed_out: bool
+    prepared: bool = True
+    reactions: tuple[tuple[float, str, str], ...] = ()
+
+
+def _scenario(scenario: Scenario | str) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    from rhino_bt.dsl import load_scenario
+
+    path = Path(scenario)
+    if not path.exists():
+        path = SCENARIO_DIR / f"{scenario}.yaml"
+    return load_scenario(path)
+
+
+def _observation(world: World) -> Observation:
+    return Observation(t=float(world.data.time), robot=RobotState(q=world.robot_q(), dq=world.robot_dq()), human=None)
+
+
+def drive(
+    world: World,
+    policy: Policy,
+    skill: Skill,
+    *,
+    rate_hz: float = 30.0,
+    max_s: float | None = None,
+    human: Any = None,
+    occupancy: dict[str, str] | None = None,
+    stop_on_success: bool = True,
+) -> tuple[float, float, bool]:
+    """Run ``policy`` for ``skill`` at ``rate_hz`` until it succeeds or times out.
+
+    Returns:
+        (elapsed s, last progress, whether it ran to the time limit).
+    """
+    dt = 1.0 / rate_hz
+    substeps = max(1, round(dt / TIMESTEP))
+    limit = max_s if max_s is not None else (skill.timeout_s or 15.0)
+    policy.reset(skill, _observation(world), world.robot_q())
+    elapsed, progress = 0.0, 0.0
+    occ = occupancy or {}
+    while elapsed < limit - 1e-9:
+        out = policy.step(PolicyInput(_observation(world), elapsed, occ))
+        progress = out.progress if out.progress is not None else 0.0
+        if stop_on_success and elapsed >= skill.success.warmup_s and progress > skill.success.threshold:
+            return elapsed, progress, False
+        world.set_ctrl(out.q)
+        world.step(substeps)
+        elapsed += dt
+        if human is not None:
+            human.step(float(world.data.time))
+    return elapsed, progress, True
+
+
+def prepare_start(
+    world: World, skill_name: str, kinematics: H1Kinematics, human: Any = None, scenario: Scenario | str | None = None
+) -> bool:
+    """Bring ``world`` into a state ``skill_name`` can start from, through the physics.
+
+    Args:
+        world: a freshly built (or reset) world.
+        skill_name: the skill about to run.
+        kinematics: the robot's pinocchio model.
+        human: the ``LeaderHuman``, or None.
+        scenario: the scenario (default: the world's name).
+
+    Returns:
+        Whether every prerequisite skill succeeded.
+    """
+    from rhino_bt.robots.h1 import H1
+    from rhino_bt.sim.experts import ExpertPolicies
+
+    sc = _scenario(scenario or world.name)
+    factory = ExpertPolicies(world, kinematics, H1, human=human)
+    ok = True
+    for name in PREREQUISITES.get(skill_name, ()):
+        skill = sc.skills[name]
+        drive(world, factory.policy_for(skill), skill, rate_hz=sc.rate_hz, human=human)
+        ok = ok and bool(SUCCESS_CHECKS[name](world, SkillStart.capture(world)))
+    return ok
+
+
+def run_episode(
+    scenario: Scenario | str,
+    skill_name: str,
+    *,
+    layout_seed: int,
+    person_seed: int,
+    ood: bool,
+    max_s: float | None = None,
+    profile: RobotProfile | None = None,
+) -> EpisodeResult:
+    """One episode of ``skill_name`` driven by its expert (module docstring).
+
+    Args:
+        scenario: the scenario, its name (``dining``) or its file.
+        skill_name: the skill.
+        layout_seed: the world's layout seed.
+        person_seed: the person (``rhino_bt.sim.human.Person.sample``).
+        ood: the out-of-distribution world.
+        max_s: a time limit shorter than the skill's timeout.
+        profile: the robot profile (default: H1).
+
+    Returns:
+        The episode's result.
+    """
+    from rhino_bt.robots.h1 import H1
+    from rhino_bt.sim.experts import ExpertPolicies
+    from rhino_bt.sim.human import LeaderHuman, Person
+
+    sc = _scenario(scenario)
+    prof = profile or H1
+    person = Person.sample(person_seed)
+    world = build_world(sc.world, seed=layout_seed, ood=ood, person=person)
+    kinematics = H1Kinematics()
+    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
+    human = LeaderHuman(world.model, world.data, person, [], sc.id, base_pos=tuple(pelvis))
+    human.step(float(world.data.time))
+    world.grasp.human = human
+    prepared = prepare_start(world, skill_name, kinematics, human, sc)
+    skill = sc.skills[skill_name]
+    policy = ExpertPolicies(world, kinematics, prof, human=human).policy_for(skill)
+    start = SkillStart.capture(world)
+    if not prepared:
+        return EpisodeResult(skill_name, False, 0.0, 0.0, False, prepared=False)
+    elapsed, progress, timed_out = drive(world, policy, skill, rate_hz=sc.rate_hz, max_s=max_s, human=human)
+    periodic = skill.success.threshold >= 1.0
+    ok = bool(SUCCESS_CHECKS[skill_name](world, start)) and (not timed_out or periodic)
+    reactions = tuple(getattr(policy, "reaction_log", ()))
+    return EpisodeResult(skill_name, ok, float(np.round(elapsed, 4)), progress, timed_out, True, reactions)

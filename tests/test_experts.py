@@ -1,0 +1,84 @@
+"""The scripted experts: each working expert succeeds (by the world's success check) on three
+layouts and one out-of-distribution layout; the factory's fallbacks; the reaction hook."""
+
+from __future__ import annotations
+
+import pytest
+
+from rhino_bt.policies.standin import IdlePolicy, ReturnToStartPolicy
+from rhino_bt.robots.h1 import H1
+from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.sim.experts import EXPERTS, ExpertPolicies
+from rhino_bt.sim.experts.base import ScriptedExpert
+from rhino_bt.sim.experts.setup import _scenario, run_episode
+from rhino_bt.sim.standin import ReachStandInPolicy
+from rhino_bt.sim.world import build_world
+
+WORKING = {
+    "pick_can": "dining",
+    "place_can": "dining",
+    "pick_sponge": "dining",
+    "place_sponge": "dining",
+    "pick_stamp": "office",
+    "place_stamp": "office",
+}
+"""Skills whose expert works (stamp_paper's is partial, about 70 %: not claimed here)."""
+CASES = [(skill, sc, seed, False) for skill, sc in WORKING.items() for seed in (0, 1, 2)] + [
+    (skill, sc, 100, True) for skill, sc in WORKING.items()
+]
+
+
+def test_working_skills_have_experts() -> None:
+    assert set(WORKING) <= set(EXPERTS)
+
+
+@pytest.mark.parametrize(("skill", "scenario", "seed", "ood"), CASES)
+def test_expert_succeeds(skill: str, scenario: str, seed: int, ood: bool) -> None:
+    result = run_episode(scenario, skill, layout_seed=seed, person_seed=seed % 4, ood=ood)
+    assert result.prepared
+    assert result.success, result
+    assert not result.timed_out
+    assert 2.0 <= result.time_s < 15.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("skill", sorted(WORKING))
+def test_expert_sweep(skill: str) -> None:
+    wins = sum(
+        run_episode(WORKING[skill], skill, layout_seed=s + (100 if ood else 0), person_seed=s, ood=ood).success
+        for ood in (False, True)
+        for s in range(10)
+    )
+    assert wins >= 18
+
+
+def test_factory_kinds_and_fallback() -> None:
+    sc = _scenario("office")
+    world = build_world("office", seed=0)
+    factory = ExpertPolicies(world, H1Kinematics(), H1)
+    assert isinstance(factory.policy_for(sc.skills["pick_stamp"]), ScriptedExpert)
+    assert isinstance(factory.policy_for(sc.skills["idle"]), IdlePolicy)
+    assert isinstance(factory.return_policy(sc.skills["pick_stamp"]), ReturnToStartPolicy)
+    missing = [name for name, s in sc.skills.items() if s.kind.value == "manipulation" and name not in EXPERTS]
+    for name in missing:
+        assert isinstance(factory.policy_for(sc.skills[name]), ReachStandInPolicy)
+
+
+def test_stamp_paper_has_the_hand_over_paper_reaction() -> None:
+    sc = _scenario("office")
+    world = build_world("office", seed=0)
+    expert = ExpertPolicies(world, H1Kinematics(), H1).policy_for(sc.skills["stamp_paper"])
+    assert isinstance(expert, ScriptedExpert)
+    assert [r.name for r in expert.reactions] == ["hand_over_paper"]
+    assert not expert.reactions[0].trigger(expert)  # no human in this world
+
+
+def test_pick_can_has_the_human_took_can_reaction() -> None:
+    sc = _scenario("dining")
+    world = build_world("dining", seed=0)
+    expert = ExpertPolicies(world, H1Kinematics(), H1).policy_for(sc.skills["pick_can"])
+    assert isinstance(expert, ScriptedExpert)
+    names = [r.name for r in expert.reactions]
+    assert names == ["human_took_can"]
+    world.hold("can", "human_left")
+    assert expert.reactions[0].trigger(expert)

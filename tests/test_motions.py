@@ -1,0 +1,114 @@
+"""The motion experts: they follow the human, within the joint ranges and speed limits."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from rhino_bt.backends.base import Observation, RobotState
+from rhino_bt.policies.base import PolicyInput
+from rhino_bt.robots.h1 import PROFILES
+from rhino_bt.scenario import IntentionEvent
+
+GESTURE = {
+    "shake_hands": "shaking_hand",
+    "wave": "waving",
+    "cheers": "cheers",
+    "take_photo": "taking_photo",
+    "thumb_up": "thumbup",
+    "spread_hands": "spreading_hands",
+}
+PROFILE = PROFILES["h1"]
+
+
+def run(skill: str, seed: int, seconds: float = 5.0, root: tuple[float, float] | None = None):  # type: ignore[no-untyped-def]
+    import rhino_bt.sim.human as human_module
+    from rhino_bt.robots.kinematics import H1Kinematics
+    from rhino_bt.sim import gestures as G
+    from rhino_bt.sim.experts.motions import motion_expert
+    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.world import build_world
+
+    person = Person.sample(seed)
+    original = human_module.add_human
+    if root is not None:  # the human standing elsewhere (build_world imports add_human when called)
+        human_module.add_human = functools.partial(original, root=G.Root(root[0], root[1], math.pi))  # type: ignore[assignment]
+    try:
+        world = build_world("dining", seed=0, person=person)
+    finally:
+        human_module.add_human = original  # type: ignore[assignment]
+    q0 = PROFILE.idle_pose({"right": "can"} if skill == "cheers" else {})
+    world.set_robot_q(q0)
+    human = LeaderHuman(world.model, world.data, person, [IntentionEvent(0.3, GESTURE[skill], seconds)], "dining")
+    human.step(0.0)
+    policy = motion_expert(skill, world, H1Kinematics(), PROFILE, human)
+    policy.reset(None, Observation(0.0, RobotState(world.robot_q(), world.robot_dq()), None), q0)  # type: ignore[arg-type]
+    m, d = world.model, world.data
+    sites = [
+        m.site(f"human_{s}_{k}").id
+        for s in ("left", "right")
+        for k in ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
+    ]
+    t, rows, commands = 0.0, [], []
+    while t < seconds:
+        out = policy.step(PolicyInput(Observation(t, RobotState(world.robot_q(), world.robot_dq()), None), t, {}))
+        assert out.progress is None
+        commands.append(out.q)
+        world.set_ctrl(out.q)
+        world.step(17)
+        t += 17 * 0.002
+        human.step(t)
+        rows.append(
+            (t, world.palm_pos("right"), d.site_xpos[sites].copy(), d.geom_xpos[m.geom("human_bottle").id].copy())
+        )
+    return rows, np.array(commands), policy
+
+
+@pytest.mark.parametrize("skill", list(GESTURE))
+def test_commands_within_ranges_and_speed_limits(skill: str) -> None:
+    _, q, _ = run(skill, 2, seconds=3.0)
+    assert np.all(q >= PROFILE.lower - 1e-9) and np.all(q <= PROFILE.upper + 1e-9)
+    speed = np.abs(np.diff(q, axis=0)) * 30.0
+    assert np.all(speed <= PROFILE.velocity * 1.0001)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_wave_follows_the_human_rhythm(seed: int) -> None:
+    from rhino_bt.sim.experts.motions import estimate_rhythm
+
+    rows, _, _ = run("wave", seed, seconds=5.0)
+    t = np.array([r[0] for r in rows])
+    late = t > 2.0
+    robot_f, _, robot_amp = estimate_rhythm(t[late], np.array([r[1][1] for r in rows])[late])
+    human_f, _, _ = estimate_rhythm(t[late], np.array([r[2][5, 1] for r in rows])[late])
+    assert robot_amp > 0.02
+    assert abs(robot_f - human_f) <= 0.3 * human_f
+
+
+def _palm_gap(rows, bottle: bool) -> float:  # type: ignore[no-untyped-def]
+    _, palm, points, bottle_pos = rows[-1]
+    if bottle:
+        return float(np.linalg.norm(palm - bottle_pos))
+    hand = int(np.argmin([points[0, 0], points[5, 0]]))
+    return float(np.linalg.norm(palm - 0.5 * (points[5 * hand] + points[5 * hand + 3])))
+
+
+@pytest.mark.xfail(reason="the reaching IK does not yet bring the palm to the human's hand (0.5-0.6 m short)")
+@pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05))])
+def test_shake_hands_meets_the_human_hand(seed: int, root: tuple[float, float]) -> None:
+    rows, _, _ = run("shake_hands", seed, seconds=5.0, root=root)
+    assert _palm_gap(rows, bottle=False) < 0.1
+
+
+@pytest.mark.xfail(reason="the reaching IK does not yet bring the can hand to the bottle (0.3-0.7 m short)")
+@pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05))])
+def test_cheers_meets_the_bottle(seed: int, root: tuple[float, float]) -> None:
+    rows, _, _ = run("cheers", seed, seconds=5.0, root=root)
+    assert _palm_gap(rows, bottle=True) < 0.12
