@@ -3,13 +3,14 @@
 :class:`ExpertPolicies` is a :class:`rhino_bt.policies.base.PolicyFactory`:
 
 - a manipulation skill gets its scripted expert from
-  :data:`rhino_bt.sim.experts.manipulation.EXPERTS` (inverse kinematics on the simulator's
+  :data:`EXPERTS`, merged from the registries of ``manipulation`` (can, sponge, stamp), ``dining``
+  and ``office`` (inverse kinematics on the simulator's
   object poses, smooth joint-space phases, the grasp constraint of :mod:`rhino_bt.sim.grasp`);
   a manipulation skill **without an expert yet** falls back to the reach *stand-in*
   :class:`rhino_bt.sim.standin.ReachStandInPolicy` (it grasps nothing), with a logging warning
   once per skill;
 - a motion gets ``rhino_bt.sim.experts.motions.motion_expert(skill, world, kinematics, profile,
-  human)`` when that module exists, else the timed stand-in;
+  human)``;
 - idle gets :class:`rhino_bt.policies.standin.IdlePolicy`; ``return_policy`` the
   :class:`rhino_bt.policies.standin.ReturnToStartPolicy`.
 
@@ -19,18 +20,22 @@
 
 from __future__ import annotations
 
-import importlib
 import logging
 from typing import Any
 
 from rhino_bt.policies.base import Policy
-from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy, TimedStandInPolicy
+from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill, SkillKind
-from rhino_bt.sim.experts.manipulation import EXPERTS
+from rhino_bt.sim.experts import dining, manipulation, office
+from rhino_bt.sim.experts.base import ScriptedExpert
+from rhino_bt.sim.experts.motions import motion_expert
 from rhino_bt.sim.standin import ReachStandInPolicy
 from rhino_bt.sim.world import World
+
+EXPERTS: dict[str, type[ScriptedExpert]] = {**manipulation.EXPERTS, **dining.EXPERTS, **office.EXPERTS}
+"""Skill -> its expert, for every skill whose expert works (the modules' registries merged)."""
 
 log = logging.getLogger(__name__)
 _warned: set[str] = set()
@@ -70,11 +75,7 @@ class ExpertPolicies:
         if skill.kind is SkillKind.IDLE:
             return IdlePolicy(self.profile)
         if skill.kind is SkillKind.MOTION:
-            try:
-                motions = importlib.import_module("rhino_bt.sim.experts.motions")
-            except ImportError:
-                return TimedStandInPolicy(self.profile, self.outcomes)
-            policy: Policy = motions.motion_expert(skill, self.world, self.kinematics, self.profile, self.human)
+            policy: Policy = motion_expert(skill.name, self.world, self.kinematics, self.profile, self.human)
             return policy
         expert = EXPERTS.get(skill.name)
         if expert is None:

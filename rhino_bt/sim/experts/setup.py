@@ -26,6 +26,7 @@ from rhino_bt.policies.base import Policy, PolicyInput
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Scenario, Skill
+from rhino_bt.sim.experts import dining, office
 from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import TIMESTEP, World, build_world
 
@@ -36,6 +37,8 @@ PREREQUISITES: dict[str, tuple[str, ...]] = {
     "place_sponge": ("pick_sponge",),
     "place_stamp": ("pick_stamp",),
     "stamp_paper": ("pick_stamp",),
+    **dining.PREREQUISITES,
+    **office.PREREQUISITES,
 }
 """Skill -> the forward skills run (in the physics) before it can start."""
 
