@@ -158,6 +158,10 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sim.add_argument("--ood", action="store_true", help="the out-of-distribution scene (colours, clothing, clutter)")
     sim.add_argument("--video", metavar="FILE.mp4", help="write a video: head camera and third person, 30 fps")
     sim.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (needs a display)")
+    sim.add_argument(
+        "--policies", choices=("standin", "experts"), default="standin",
+        help="standin: reach toward the object and back, timed (default); experts: the scripted experts",
+    )
     p.add_argument("--json", metavar="FILE", help="write the run summary as JSON here")
     p.add_argument("--check", action="store_true", help="exit 1 when the script's expect block does not hold")
     p.add_argument("--quiet", action="store_true", help="print only problems")
@@ -257,7 +261,7 @@ def _cmd_tick(args: argparse.Namespace) -> int:
 
         options = SimOptions(
             layout=args.layout, person=args.person, ood=args.ood, video=args.video,
-            realtime=args.realtime or args.viewer, viewer=args.viewer,
+            realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies,
         )
         summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
         if args.video and not args.quiet:

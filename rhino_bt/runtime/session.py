@@ -22,14 +22,14 @@ from rhino_bt.compile import compile_tree
 from rhino_bt.errors import RhinoError
 from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.occupancy import initial_state
-from rhino_bt.policies.base import PolicyFactory
+from rhino_bt.policies.base import Policy, PolicyFactory
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.clock import SimClock, WallClock
 from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.loop import Tickable, TickLoop
 from rhino_bt.runtime.summary import RunSummary
-from rhino_bt.scenario import OutcomeEvent, Scenario, Script
+from rhino_bt.scenario import OutcomeEvent, Scenario, Script, Skill
 
 if TYPE_CHECKING:
     from rhino_bt.sim.human import LeaderHuman
@@ -102,6 +102,9 @@ class SimOptions:
         video: write a video of the run here (MP4), or None.
         realtime: follow the wall clock instead of running as fast as possible.
         viewer: show the run in MuJoCo's interactive viewer (needs a display).
+        policies: ``standin`` (every manipulation reaches toward its object and back, progress by
+            the clock: the default while the experts are being completed) or ``experts`` (the
+            scripted experts, grasping through the grasp constraint, progress from the world).
     """
 
     layout: int = 0
@@ -110,6 +113,7 @@ class SimOptions:
     video: str | Path | None = None
     realtime: bool = False
     viewer: bool = False
+    policies: str = "standin"
 
 
 def _overlay_of(record: dict[str, object]) -> Overlay:
@@ -185,7 +189,14 @@ def run_sim(
     sensor = _HumanSensor(human, objects, pelvis)
     backend = MujocoSimBackend(world, profile, kinematics, sensor, scenario.period_s)
     outcomes = ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent))
-    tree = compile_tree(scenario, SimStandInPolicies(world, kinematics, profile, outcomes))
+    factory: PolicyFactory
+    if opts.policies == "experts":
+        from rhino_bt.sim.experts import ExpertPolicies
+
+        factory = _SuccessChecked(ExpertPolicies(world, kinematics, profile, human, outcomes), world)
+    else:
+        factory = SimStandInPolicies(world, kinematics, profile, outcomes)
+    tree = compile_tree(scenario, factory)
     source = ScriptIntentionSource(script, list(scenario.intentions))
     log = TickLog(log_path) if log_path is not None else None
     viewer = open_viewer(world.model, world.data) if opts.viewer else None
@@ -210,6 +221,23 @@ def run_sim(
         if log is not None:
             log.close()
         backend.close()
+
+
+class _SuccessChecked:
+    """A policy factory whose manipulation policies without progress end by the success check."""
+
+    def __init__(self, inner: PolicyFactory, world: Any) -> None:
+        self.inner = inner
+        self.world = world
+
+    def policy_for(self, skill: Skill) -> Policy:
+        from rhino_bt.sim.checked import SuccessCheckedPolicy
+
+        policy = self.inner.policy_for(skill)
+        return SuccessCheckedPolicy(policy, self.world) if skill.is_manipulation else policy
+
+    def return_policy(self, skill: Skill) -> Policy:
+        return self.inner.return_policy(skill)
 
 
 class ViewerError(RhinoError):
