@@ -65,3 +65,13 @@ def test_viewer_without_a_display_is_a_clear_error(
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["tick", "--sim", "--viewer", "--seconds", "1"]) == 2
     assert "needs a display" in capsys.readouterr().err
+
+
+def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
+    script = load_script(SCRIPTS / "dining_demo.yaml")
+    summary = run_sim(script, seconds=12.0, options=SimOptions(policies="experts"))
+    # pick_can (an expert) is interrupted by handing_plate and undone by place_can (an expert)
+    assert summary.skills_started[:3] == ["pick_can", "place_can", "get_plate_from_human"]
+    pick, undo = [run for run in summary.runs if run.role.counts_as_skill][:2]
+    assert (pick.skill, pick.result and pick.result.value) == ("pick_can", "interrupted")
+    assert (undo.skill, undo.role.value) == ("place_can", "reverse")
