@@ -1,7 +1,19 @@
 """Scripted experts for the dining scenario's plate, brush and tissue skills.
 
-Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered in
-:data:`EXPERTS`; skills not registered here run the reach stand-in until their expert works.
+Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert`; those that work are
+registered in :data:`EXPERTS` (pick_plate_from_table, place_plate_to_stack, brush_with_sponge).
+Skills not registered here run the reach stand-in until their expert works:
+
+- get_plate_from_human: :class:`GetPlateFromHuman` takes the plate a human holds out, but
+  ``run_episode`` cannot start an episode with the human holding the plate yet (the handing
+  gesture cannot reach the plate on the table), so it is not registered;
+- handover_plate, pick_tissue: no expert; the human's receiving hand (``palmup``, or idle) is
+  out of the robot's reach.
+
+The H1 hand hangs its fingers about 7 cm below the palm site, so the plate (a 1.6 cm disc) is
+grasped from above: the fingertips pressed on its top near the rim, then closed (the grasp weld
+engages on that contact). A held object turns with the palm, so :func:`carry_reach` solves for
+the object's centre (and keeps the plate level) instead of the palm.
 """
 
 from __future__ import annotations
@@ -10,37 +22,44 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert
+from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert
+from rhino_bt.sim.experts.manipulation import PlaceExpert, human_hand_points
+from rhino_bt.sim.success import STACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
 
 
 class PickPlateFromTable(ScriptedExpert):
-    """pick_plate_from_table: both hands at the plate's rims, close, lift together, the right lets go."""
+    """pick_plate_from_table: both hands over the plate's left and right rims, fingertips pressed on
+    it, close, lift together; the right hand lets go and moves away (the plate ends in the left).
+
+    Usually only the left hand's weld engages (the right hand lifts alongside); the skill
+    succeeds during the lift, once the plate is 3 cm up at the left palm.
+    """
 
     expected_phases = 7
     arms = ("left", "right")
-    rim_in = 0.10
-    """Palm distance from the plate's centre (y) at the grasp (m)."""
+    rim_in = 0.08
+    """Palm distance from the plate's centre (y) over the plate at the grasp (m)."""
+    press_z = 0.06
+    """Palm height over the plate's top at the grasp: the fingertips press on the plate (m)."""
 
     def plan(self) -> Iterator[Phase]:
         p = self.obj("plate")
+        top = p[2] + 0.008
         q = self.look(self.hand(self.hand(self.q(), "left", HAND_OPEN), "right", HAND_OPEN), p)
         for phase in self.raise_phases(q, ("left", "right")):
             q = phase.target
             yield phase
         for side, sy in (("left", 1.0), ("right", -1.0)):
-            q = self.reach(q, side, p + np.array([0.0, sy * (self.rim_in + 0.06), 0.08]))
+            q = self.reach(q, side, np.array([p[0], p[1] + sy * self.rim_in, top + 0.17]))
         yield Phase("above", q, min_s=0.8)
         for side, sy in (("left", 1.0), ("right", -1.0)):
-            q = self.reach(q, side, p + np.array([0.0, sy * (self.rim_in + 0.06), 0.02]))
-        yield Phase("down", q, min_s=0.6, speed=0.15)
-        for side, sy in (("left", 1.0), ("right", -1.0)):
-            q = self.reach(q, side, p + np.array([0.0, sy * self.rim_in, 0.02]))
-        yield Phase("in", q, min_s=0.5, speed=0.1)
+            q = self.reach(q, side, np.array([p[0], p[1] + sy * self.rim_in, top + self.press_z]))
+        yield Phase("down", q, min_s=0.8, speed=0.1)
         q = self.hand(self.hand(q, "left", HAND_CLOSED), "right", HAND_CLOSED)
-        yield Phase("close", q, min_s=0.5, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8)
-        for side, sy in (("left", 1.0), ("right", -1.0)):
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8)
+        for side in ("left", "right"):
             q = self.reach(q, side, self.world.palm_pos(side) + _UP * 0.12)
         yield Phase("lift", q, min_s=1.0, speed=0.12)
         q = self.hand(q, "right", HAND_OPEN)
@@ -49,8 +68,236 @@ class PickPlateFromTable(ScriptedExpert):
         yield Phase("right_away", q, min_s=0.6, until=self.success, wait_s=1.0)
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {"pick_plate_from_table": PickPlateFromTable}
+def carry_reach(
+    expert: ScriptedExpert,
+    q: np.ndarray,
+    side: str,
+    name: str,
+    target: np.ndarray,
+    *,
+    level: float = 0.0,
+    iterations: int = 60,
+) -> np.ndarray:
+    """``q`` with the ``side`` arm solved to bring the held object ``name``'s centre to the world ``target``.
+
+    The object keeps its pose in the palm's frame (the grasp weld) and turns with the palm, so
+    this solves for the object's point itself: position-only inverse kinematics on the palm
+    first (:meth:`ScriptedExpert.reach`), then damped least squares on the arm's five joints
+    (numerical Jacobian of the forward kinematics) for the object's centre, and, with ``level``
+    > 0, for its z axis to point up (weight ``level`` m per unit of the axis' tilt).
+    """
+    w, prof = expert.world, expert.profile
+    rot = w.data.site_xmat[w.model.site(f"{side}_palm").id].reshape(3, 3)
+    rel = rot.T @ (expert.obj(name) - w.palm_pos(side))
+    zrel = rot.T @ w.data.xmat[w.objects[name].body_id].reshape(3, 3)[:, 2]
+    goal = np.asarray(target, dtype=float)
+    sl = prof.arm_group(side).slice
+    frame = f"{side}_palm"
+
+    def residual(qq: np.ndarray) -> np.ndarray:
+        f = expert.kinematics.link_frames(qq)[frame]
+        pos = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
+        res = pos - goal
+        if level > 0.0:
+            res = np.concatenate([res, level * (f[:3, :3] @ zrel)[:2]])
+        out: np.ndarray = res
+        return out
+
+    q = expert.reach(q, side, goal - rot @ rel)
+    best, best_e = q.copy(), float(np.linalg.norm(residual(q)))
+    eps = 1e-4
+    for _ in range(iterations):
+        r = residual(q)
+        e = float(np.linalg.norm(r))
+        if e < best_e:
+            best, best_e = q.copy(), e
+        if e < 2e-3:
+            break
+        jac = np.zeros((r.size, 5))
+        for j, k in enumerate(range(sl.start, sl.stop)):
+            dq = q.copy()
+            dq[k] += eps
+            jac[:, j] = (residual(dq) - r) / eps
+        step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-4 * np.eye(r.size), r)
+        q = q.copy()
+        q[sl] -= np.clip(step, -0.2, 0.2)
+        q = prof.clamp(q)
+    out: np.ndarray = best
+    return out
+
+
+class GetPlateFromHuman(ScriptedExpert):
+    """get_plate_from_human: the left hand over the rim of the plate the human offers, fingertips
+    on it, close (the grasp engages; the human lets go), draw the plate back over the table."""
+
+    expected_phases = 7
+    arms = ("left",)
+    rim_in = 0.08
+    press_z = 0.02
+
+    def offered(self) -> bool:
+        """A human hand holds the plate up, still (the handing gesture has brought it)."""
+        name = "plate"
+        lifted = self.obj(name)[2] > self.world.objects[name].base_z + 0.08
+        still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof(name)][:3])) < 0.02
+        return bool((self.world.holder_of(name) or "").startswith("human") and lifted and still)
+
+    def plan(self) -> Iterator[Phase]:
+        q = self.look(self.hand(self.q(), "left", HAND_OPEN), self.obj("plate"))
+        for phase in self.raise_phases(q, ("left",)):
+            q = phase.target
+            yield phase
+        yield Phase("wait_offer", q, min_s=0.1, until=self.offered, wait_s=14.0)
+        if not self.offered():
+            return  # nobody offers the plate: never take it from the table instead
+        p = self.obj("plate")
+        top = p[2] + PLATE_HALF_H
+        q = self.look(q, p)
+        grip = np.array([p[0], p[1] + self.rim_in, top + self.press_z])
+        q = self.reach(q, "left", grip + np.array([-0.05, 0.04, 0.10]))
+        yield Phase("above", q, min_s=0.8)
+        q = self.reach(q, "left", grip + _UP * 0.03)
+        yield Phase("over", q, min_s=0.6, speed=0.12)
+        q = self.reach(q, "left", grip)
+        yield Phase("down", q, min_s=0.5, speed=0.08)
+        q = self.hand(q, "left", HAND_CLOSED)
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=1.0)
+        yield Phase(
+            "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("plate") == "robot_left", wait_s=1.5
+        )
+        q = carry_reach(self, q, "left", "plate", np.array([0.32, 0.10, p[2] + 0.02]), level=0.3)
+        yield Phase("back", q, min_s=1.0, speed=0.12, until=self.success, wait_s=1.0)
+
+
+PLATE_RADIUS = 0.11
+"""The plate's radius (m; rhino_bt.sim.world)."""
+PLATE_HALF_H = 0.008
+"""The plate's half thickness (m)."""
+TOUCH_M = 0.04
+"""A human hand site this close to the plate's top face touches the plate (m)."""
+CLEAR_M = 0.07
+"""The plate is clear again when every human hand site is this far from its top face (m)."""
+
+
+def human_near_plate(expert: ScriptedExpert, dist: float = TOUCH_M) -> bool:
+    """A human hand site (wrist or a fingertip) lies within ``dist`` of the plate's top face (a disc)."""
+    pts = human_hand_points(expert)
+    if pts.shape[0] == 0:
+        return False
+    w = expert.world
+    rot = w.data.xmat[w.objects["plate"].body_id].reshape(3, 3)
+    top = w.object_pos("plate") + rot[:, 2] * PLATE_HALF_H
+    local = (pts - top) @ rot
+    radial = np.linalg.norm(local[:, :2], axis=1)
+    d = np.hypot(np.maximum(radial - PLATE_RADIUS, 0.0), local[:, 2])
+    return bool(np.any(d <= dist))
+
+
+def _rect_dist(expert: ScriptedExpert, name: str, point: np.ndarray) -> float:
+    """Horizontal distance from a world ``point`` (x, y) to the footprint of a box object."""
+    w = expert.world
+    rot = w.data.xmat[w.objects[name].body_id].reshape(3, 3)
+    local = rot[:2, :2].T @ (np.asarray(point[:2]) - expert.obj(name)[:2])
+    out = np.maximum(np.abs(local) - w.objects[name].half_size[:2], 0.0)
+    return float(np.linalg.norm(out))
+
+
+class PlacePlateToStack(PlaceExpert):
+    """place_plate_to_stack: the plate in the left hand over the plate stack, down, open, up.
+
+    Reaction ``human_touches_plate`` (freeze): while a human hand site is within
+    :data:`TOUCH_M` of the plate's top, the arm holds still; it goes on once every site is
+    :data:`CLEAR_M` away.
+    """
+
+    obj_name, side = "plate", "left"
+    expected_phases = 5
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)
+        self.reactions.append(
+            Reaction(
+                "human_touches_plate",
+                trigger=human_near_plate,
+                resume=lambda e: not human_near_plate(e, CLEAR_M),
+                mode="freeze",
+            )
+        )
+
+    def spot(self) -> np.ndarray:
+        """The plate's centre resting on the stack (world), moved up to 4.5 cm off the stack's
+        axis, away from the tissue box, when a centred plate would overlap the box (the plate is
+        wider than the gap between them in some layouts)."""
+        s = self.obj("plate_stack")
+        spot = np.array([s[0], s[1], s[2] + STACK_TOP_Z])
+        if "tissue_box" not in self.world.objects:
+            return spot
+        box = self.obj("tissue_box")
+        away = spot[:2] - box[:2]
+        away /= max(1e-9, float(np.linalg.norm(away)))
+        for d in np.arange(0.0, 0.046, 0.005):
+            c = spot[:2] + d * away
+            if _rect_dist(self, "tissue_box", c) >= PLATE_RADIUS + 0.01:
+                break
+        spot[:2] = c
+        return spot
+
+    def plan(self) -> Iterator[Phase]:
+        side = self.side
+        plate, spot = self.obj("plate"), self.spot()
+        q = self.look(self.q(), spot)
+        q = carry_reach(self, q, side, "plate", np.array([plate[0], plate[1], spot[2] + 0.22]), level=0.3)
+        yield Phase("lift", q, min_s=0.6, speed=0.15)
+        q = carry_reach(self, q, side, "plate", spot + _UP * 0.22, level=0.3)
+        yield Phase("over", q, min_s=1.0, speed=0.15)
+        q = carry_reach(self, q, side, "plate", spot + _UP * 0.01, level=0.3)
+        yield Phase("down", q, min_s=0.8, speed=0.08)
+        q = self.hand(q, side, HAND_OPEN)
+        yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)
+        q = self.reach(q, side, self.world.palm_pos(side) + np.array([-0.05, 0.0, 0.10]))
+        yield Phase("up", q, min_s=0.6, until=self.success, wait_s=1.5)
+
+
+class BrushWithSponge(ScriptedExpert):
+    """brush_with_sponge: the left hand holds the plate up in front, the right hand circles the
+    sponge over it, periodic: the plan never ends (the skill ends by its timeout)."""
+
+    expected_phases = 4
+    arms = ("left", "right")
+    plate_at = np.array([0.30, 0.06, 1.10])
+    """Where the plate's centre is held while brushing (world, m)."""
+    circle_m = 0.035
+    sponge_dz = 0.035
+    """Sponge centre height over the plate's centre while brushing (m)."""
+    stroke_s = 0.6
+
+    def plan(self) -> Iterator[Phase]:
+        plate_at = self.plate_at.copy()
+        q = self.look(self.q(), plate_at)
+        q = carry_reach(self, q, "left", "plate", plate_at)
+        sponge_start = self.obj("sponge")
+        q = carry_reach(self, q, "right", "sponge", np.array([*sponge_start[:2], plate_at[2] + 0.15]))
+        yield Phase("present", q, min_s=1.0, speed=0.15)
+        q = carry_reach(self, q, "right", "sponge", plate_at + _UP * 0.12)
+        yield Phase("over", q, min_s=0.8, speed=0.15)
+        k = 0
+        while True:
+            a = 0.5 * np.pi * k
+            point = plate_at + np.array([self.circle_m * np.cos(a), self.circle_m * np.sin(a), self.sponge_dz])
+            q = carry_reach(self, q, "right", "sponge", point)
+            yield Phase(f"stroke_{k % 4}", q, min_s=self.stroke_s, speed=0.3)
+            k += 1
+
+
+EXPERTS: dict[str, type[ScriptedExpert]] = {
+    "pick_plate_from_table": PickPlateFromTable,
+    "place_plate_to_stack": PlacePlateToStack,
+    "brush_with_sponge": BrushWithSponge,
+}
 """Skill -> its expert, for the skills of this module whose expert works."""
 
-PREREQUISITES: dict[str, tuple[str, ...]] = {}
+PREREQUISITES: dict[str, tuple[str, ...]] = {
+    "place_plate_to_stack": ("pick_plate_from_table",),
+    "brush_with_sponge": ("pick_plate_from_table", "pick_sponge"),
+}
 """Skill -> the forward skills an episode runs (in the physics) before it can start."""

@@ -1,0 +1,183 @@
+"""The dining scenario's scripted experts (rhino_bt.sim.experts.dining): each registered expert
+succeeds on three layouts and one out-of-distribution layout; place_plate_to_stack freezes while a
+human hand touches the plate."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from rhino_bt.backends.base import Observation, RobotState
+from rhino_bt.policies.base import PolicyInput
+from rhino_bt.robots.h1 import H1
+from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.scenario import DisturbEvent, IntentionEvent
+from rhino_bt.sim.experts import EXPERTS
+from rhino_bt.sim.experts import dining as D
+from rhino_bt.sim.experts.setup import _scenario, drive, prepare_start, run_episode
+from rhino_bt.sim.human import LeaderHuman, Person
+from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.world import World, build_world
+
+WORKING = ("pick_plate_from_table", "place_plate_to_stack", "brush_with_sponge")
+"""The dining skills whose expert works (the others run the reach stand-in). get_plate_from_human's
+expert works when the human holds the plate and offers it (tested below with such a human), but
+run_episode cannot start a human holding the plate yet, so it is not registered."""
+CASES = [(skill, seed, False) for skill in WORKING for seed in (0, 1, 2)] + [(skill, 100, True) for skill in WORKING]
+
+
+def test_registered() -> None:
+    assert set(D.EXPERTS) == set(WORKING)
+    assert set(WORKING) <= set(EXPERTS)
+    assert D.PREREQUISITES["place_plate_to_stack"] == ("pick_plate_from_table",)
+
+
+@pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
+def test_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
+    result = run_episode("dining", skill, layout_seed=seed, person_seed=seed % 4, ood=ood)
+    assert result.prepared
+    assert result.success, result
+    if skill == "brush_with_sponge":  # periodic: ends by its 10 s timeout, its check holding
+        assert result.timed_out
+    else:
+        assert not result.timed_out
+        assert 2.0 <= result.time_s < 15.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("skill", WORKING)
+def test_expert_sweep(skill: str) -> None:
+    wins = sum(
+        run_episode("dining", skill, layout_seed=s + (100 if ood else 0), person_seed=s, ood=ood).success
+        for ood in (False, True)
+        for s in range(10)
+    )
+    assert wins >= 18
+
+
+def _world_with_human(seed: int = 0) -> tuple[World, LeaderHuman]:
+    person = Person.sample(0)
+    world = build_world("dining", seed=seed, person=person)
+    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
+    human = LeaderHuman(world.model, world.data, person, [], "dining", base_pos=tuple(pelvis))
+    human.step(float(world.data.time))
+    world.grasp.human = human
+    return world, human
+
+
+def _site(world: World, name: str) -> int:
+    return int(mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_SITE, name))
+
+
+def _move_human(world: World, human: LeaderHuman, site: str, point: np.ndarray) -> None:
+    """Shift the whole (kinematic) human rigidly so that ``site`` is at ``point``."""
+    offset = point - world.data.site_xpos[_site(world, site)]
+    world.data.mocap_pos[human._mocap] += offset
+    mujoco.mj_kinematics(world.model, world.data)
+
+
+def test_touch_trigger_unit() -> None:
+    world, human = _world_with_human()
+    expert = D.PlacePlateToStack(world, H1Kinematics(), H1, "place_plate_to_stack", human)
+    assert not D.human_near_plate(expert)  # the idle human is far away
+    top = world.object_pos("plate") + np.array([0.0, 0.0, D.PLATE_HALF_H])
+    tip = _site(world, "human_right_index_tip")
+    for offset, near, clear in (
+        ((0.0, 0.0, 0.02), True, False),  # on the plate
+        ((0.12, 0.0, 0.01), True, False),  # just past the rim
+        ((0.0, 0.0, 0.055), False, False),  # over it: not touching, not clear yet (hysteresis)
+        ((0.0, 0.0, 0.12), False, True),
+    ):
+        world.data.site_xpos[tip] = top + np.array(offset)
+        assert D.human_near_plate(expert) is near, offset
+        assert (not D.human_near_plate(expert, D.CLEAR_M)) is clear, offset
+
+
+def _input(world: World, elapsed: float) -> PolicyInput:
+    obs = Observation(t=float(world.data.time), robot=RobotState(q=world.robot_q(), dq=world.robot_dq()), human=None)
+    return PolicyInput(obs, elapsed, {})
+
+
+def test_place_plate_freezes_while_touched() -> None:
+    world, human = _world_with_human(seed=1)
+    kin = H1Kinematics()
+    assert prepare_start(world, "place_plate_to_stack", kin, human, _scenario("dining"))
+    expert = D.PlacePlateToStack(world, kin, H1, "place_plate_to_stack", human)
+    skill = _scenario("dining").skills["place_plate_to_stack"]
+    expert.reset(skill, _input(world, 0.0).observation, world.robot_q())
+    away = world.data.mocap_pos[human._mocap].copy()
+    elapsed, dt = 0.0, 1.0 / 30.0
+
+    def tick() -> np.ndarray:
+        nonlocal elapsed
+        out = expert.step(_input(world, elapsed))
+        world.set_ctrl(out.q)
+        world.step(16)
+        elapsed += dt
+        return out.q
+
+    for _ in range(30):  # 1 s into the lift
+        tick()
+    assert expert.reacting is None
+    plate = world.object_pos("plate")
+    _move_human(world, human, "human_right_index_tip", plate + np.array([0.0, 0.0, 0.02]))
+    held = [tick() for _ in range(30)]
+    assert expert.reacting == "human_touches_plate"
+    assert np.allclose(held[0], held[-1])  # frozen: the command does not change
+    assert np.linalg.norm(world.object_pos("plate") - plate) < 0.03
+    world.data.mocap_pos[human._mocap] = away
+    mujoco.mj_kinematics(world.model, world.data)
+    for _ in range(int(12 / dt)):
+        if expert.success():
+            break
+        tick()
+    assert [e[2] for e in expert.reaction_log] == ["start", "end"]
+    assert expert.success()
+
+
+def test_place_plate_freezes_on_touch_plate_disturbance() -> None:
+    result = run_episode(
+        "dining",
+        "place_plate_to_stack",
+        layout_seed=0,
+        person_seed=0,
+        ood=False,
+        timeline=[DisturbEvent(0.0, "touch_plate", 2.0)],
+    )
+    assert [(name, what) for _, name, what in result.reactions] == [
+        ("human_touches_plate", "start"),
+        ("human_touches_plate", "end"),
+    ]
+    assert result.success, result
+
+
+@pytest.mark.parametrize(("seed", "ood"), [(0, False), (101, True)])
+def test_get_plate_from_offering_human(seed: int, ood: bool) -> None:
+    """Not registered (see WORKING): the expert takes the plate a human holds out (handing_plate)."""
+    person = Person.sample(seed % 4 if not ood else seed)
+    world = build_world("dining", seed=seed, ood=ood, person=person)
+    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
+    human = LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        [IntentionEvent(0.0, "handing_plate", 4.0)],
+        "dining",
+        base_pos=tuple(pelvis),
+        holding={"plate": "right"},
+        on_hold=world.hold,
+    )
+    human.step(float(world.data.time))
+    world.grasp.human = human
+    skill = _scenario("dining").skills["get_plate_from_human"]
+    start = SkillStart.capture(world)
+    expert = D.GetPlateFromHuman(world, H1Kinematics(), H1, "get_plate_from_human", human)
+    elapsed, _, timed_out = drive(world, expert, skill, rate_hz=30.0, human=human)
+    assert not timed_out and elapsed < 10.0
+    assert SUCCESS_CHECKS["get_plate_from_human"](world, start)
+    for _ in range(30):  # the human lets go once the robot has held the plate a while
+        world.step(16)
+        human.step(float(world.data.time))
+    assert SUCCESS_CHECKS["get_plate_from_human"](world, start)
+    assert world.holder_of("plate") == "robot_left" and not human.holding
