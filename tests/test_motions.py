@@ -92,23 +92,29 @@ def test_wave_follows_the_human_rhythm(seed: int) -> None:
     assert abs(robot_f - human_f) <= 0.3 * human_f
 
 
-def _palm_gap(rows, bottle: bool) -> float:  # type: ignore[no-untyped-def]
-    _, palm, points, bottle_pos = rows[-1]
-    if bottle:
-        return float(np.linalg.norm(palm - bottle_pos))
-    hand = int(np.argmin([points[0, 0], points[5, 0]]))
-    return float(np.linalg.norm(palm - 0.5 * (points[5 * hand] + points[5 * hand + 3])))
+def _palm_gaps(rows, bottle: bool, start: float = 2.5, end: float = 4.5) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The robot palm's distance to the human's hand (or bottle) while the human offers it."""
+    gaps = []
+    for t, palm, points, bottle_pos in rows:
+        if not start <= t <= end:
+            continue
+        if bottle:
+            gaps.append(float(np.linalg.norm(palm - bottle_pos)))
+        else:
+            hand = int(np.argmin([points[0, 0], points[5, 0]]))
+            gaps.append(float(np.linalg.norm(palm - 0.5 * (points[5 * hand] + points[5 * hand + 3]))))
+    return np.array(gaps)
 
 
-@pytest.mark.xfail(reason="the reaching IK does not yet bring the palm to the human's hand (0.5-0.6 m short)")
-@pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05))])
-def test_shake_hands_meets_the_human_hand(seed: int, root: tuple[float, float]) -> None:
+@pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05)), (2, None), (3, None)])
+def test_shake_hands_meets_the_human_hand(seed: int, root: tuple[float, float] | None) -> None:
     rows, _, _ = run("shake_hands", seed, seconds=5.0, root=root)
-    assert _palm_gap(rows, bottle=False) < 0.1
+    gaps = _palm_gaps(rows, bottle=False)
+    assert gaps.size > 30 and gaps.max() < 0.1, f"palm to hand {gaps.min():.3f}..{gaps.max():.3f} m"
 
 
-@pytest.mark.xfail(reason="the reaching IK does not yet bring the can hand to the bottle (0.3-0.7 m short)")
-@pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05))])
-def test_cheers_meets_the_bottle(seed: int, root: tuple[float, float]) -> None:
+@pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05)), (2, None), (3, None)])
+def test_cheers_meets_the_bottle(seed: int, root: tuple[float, float] | None) -> None:
     rows, _, _ = run("cheers", seed, seconds=5.0, root=root)
-    assert _palm_gap(rows, bottle=True) < 0.12
+    gaps = _palm_gaps(rows, bottle=True)
+    assert gaps.size > 30 and gaps.max() < 0.12, f"can hand to bottle {gaps.min():.3f}..{gaps.max():.3f} m"

@@ -634,6 +634,27 @@ Box = tuple[np.ndarray, np.ndarray]
 """A world axis-aligned box: (low corner, high corner)."""
 
 
+ROBOT_BASE: tuple[float, float, float] = (0.0, 0.0, 1.06)
+"""The robot base's default world position (the worlds' pelvis), facing +x toward the human."""
+
+MEET: Mapping[str, tuple[float, float, float]] = {
+    "shaking_hand": (0.45, -0.10, 0.16),
+    "cheers": (0.45, -0.08, 0.30),
+    "handing_plate": (0.45, 0.0, 0.10),
+    "handing_cap": (0.45, -0.08, 0.10),
+    "handing_file": (0.47, 0.0, 0.20),
+}
+"""Where the offering gestures bring the offered hand or object, relative to the robot base
+(x toward the human, y the robot's left, z up, m): 0.45-0.55 m in front of the nearer robot
+shoulder (about (0, +-0.155, 0.43)), over the table, where the robot's arm reaches. The human
+steps in and leans over the table to get there (:func:`lean_in`)."""
+
+MAX_STEP = 0.2
+"""The longest step an offering gesture takes toward the table (m; the table's edge permitting)."""
+MAX_LEAN = 0.6
+"""The most an offering gesture leans forward (rad)."""
+
+
 @dataclass(frozen=True)
 class GestureContext:
     """What a gesture may know.
@@ -661,6 +682,13 @@ class GestureContext:
     rest: Pose
     box: Callable[[str], Box | None]
     holding: Mapping[str, str] = field(default_factory=dict)
+    robot_base: tuple[float, float, float] = ROBOT_BASE
+    """The robot base's (pelvis's) world position: the offering gestures reach toward it."""
+
+    def meet(self, offset: tuple[float, float, float]) -> np.ndarray:
+        """The world point at ``offset`` from the robot base (x forward, y left, z up)."""
+        out: np.ndarray = np.asarray(self.robot_base, dtype=float) + np.asarray(offset, dtype=float)
+        return out
 
     def locate(self, *names: str) -> np.ndarray | None:
         """The box centre of the first of ``names`` the scene has, or None."""
@@ -718,6 +746,66 @@ def _free_hand(ctx: GestureContext, preferred: str) -> str:
     if preferred in busy and _other(preferred) not in busy:
         return _other(preferred)
     return preferred
+
+
+def _step_room(ctx: GestureContext) -> float:
+    """How far the human may step forward before the pelvis meets the table's edge (m)."""
+    b = ctx.box("table")
+    if b is None:
+        return MAX_STEP
+    fwd = -ctx.rest_world_dir()
+    corners = np.array([[x, y] for x in (b[0][0], b[1][0]) for y in (b[0][1], b[1][1])])
+    ahead = float(np.min((corners - np.array([ctx.root.x, ctx.root.y])) @ fwd[:2]))
+    pelvis_half = 0.10 * ctx.dims.hip_z / 0.93
+    return float(np.clip(ahead - pelvis_half - 0.01, 0.0, MAX_STEP))
+
+
+def unlean(v: np.ndarray | tuple[float, ...], pose: Pose) -> np.ndarray:
+    """A side-frame direction of the upright torso, expressed in the side frame of ``pose``'s leaning torso."""
+    out: np.ndarray = rot_y(-pose.lean) @ np.asarray(v, dtype=float)
+    return out
+
+
+def lean_in(ctx: GestureContext, pose: Pose, side: str, wrist: np.ndarray, share: float = 0.9) -> Pose:
+    """``pose`` stepped toward the table and leaned forward just enough for ``side`` to reach.
+
+    The candidates (step up to :data:`MAX_STEP`, the table's edge permitting; lean up to
+    :data:`MAX_LEAN`) are tried cheapest first (a step counts 2 rad per m); the first that puts
+    the world point ``wrist`` within ``share`` of the arm's length wins, else the farthest.
+    """
+    reach = share * (ctx.dims.upper + ctx.dims.fore)
+    room = _step_room(ctx)
+    cands = sorted(
+        ((float(st), float(le)) for st in np.linspace(0.0, room, 6) for le in np.linspace(0.0, MAX_LEAN, 13)),
+        key=lambda c: 2.0 * c[0] + c[1],
+    )
+    for st, le in cands:
+        cand = replace(pose, step=st, lean=le)
+        if float(np.linalg.norm(ctx.side_point(wrist, side, cand))) <= reach:
+            return cand
+    return replace(pose, step=room, lean=MAX_LEAN)
+
+
+def _offer_arm(
+    ctx: GestureContext,
+    pose: Pose,
+    side: str,
+    wrist: np.ndarray,
+    fingers: np.ndarray,
+    finger_dir: tuple[float, float, float],
+    palm: tuple[float, float, float],
+    elbow_hint: tuple[float, float, float],
+) -> ArmPose:
+    """The ``side`` arm with its wrist at the world point ``wrist``; directions as if upright."""
+    hint = unlean(elbow_hint, pose)
+    return arm_ik(
+        ctx.dims,
+        ctx.side_point(wrist, side, pose),
+        fingers,
+        unit(unlean(finger_dir, pose)),
+        unlean(palm, pose),
+        (float(hint[0]), float(hint[1]), float(hint[2])),
+    )
 
 
 # --------------------------------------------------------------------------- the gestures
@@ -836,12 +924,15 @@ def thumbup(ctx: GestureContext, tau: float) -> Pose:
 
 
 def shaking_hand(ctx: GestureContext, tau: float) -> Pose:
-    """Offering a handshake: the right hand out toward the robot at waist height, palm vertical."""
-    d = ctx.dims.upper + ctx.dims.fore
+    """Offering a handshake: stepping in and leaning over the table, the right hand out to the
+    robot's right hand (:data:`MEET`), palm vertical."""
     bob = 0.012 * ctx.amplitude * ctx.osc(1.2, tau)
-    wrist = np.array([0.72 * d, -0.22 * d + ctx.j(0, 0.02), -0.55 * d + bob])
-    arm = arm_ik(ctx.dims, wrist, SHAKE, unit((1.0, -0.15, -0.15)), np.array([0.0, -1.0, 0.0]), (0.0, 0.8, -1.0))
-    return replace(ctx.rest, lean=0.08, head_pitch=0.15).with_arm("right", arm)
+    back = ctx.rest_world_dir()
+    palm_c = ctx.meet(MEET["shaking_hand"]) + np.array([0.0, ctx.j(0, 0.02), bob])
+    wrist = palm_c + 0.085 * back + np.array([0.0, 0.0, 0.02])
+    pose = lean_in(ctx, replace(ctx.rest, head_pitch=0.15), "right", wrist)
+    arm = _offer_arm(ctx, pose, "right", wrist, SHAKE, (1.0, -0.15, -0.15), (0.0, -1.0, 0.0), (0.0, 0.8, -1.0))
+    return pose.with_arm("right", arm)
 
 
 def taking_photo(ctx: GestureContext, tau: float) -> Pose:
@@ -856,12 +947,15 @@ def taking_photo(ctx: GestureContext, tau: float) -> Pose:
 
 
 def cheers(ctx: GestureContext, tau: float) -> Pose:
-    """Cheers: the right fist raises a bottle toward the robot and clinks it forward."""
-    d = ctx.dims.upper + ctx.dims.fore
+    """Cheers: leaning in, the right fist raises a bottle toward the robot (:data:`MEET`) and
+    clinks it forward."""
     clink = 0.04 * ctx.amplitude * max(0.0, ctx.osc(0.8, tau))
-    wrist = np.array([0.72 * d + clink, -0.2 * d, 0.02 + ctx.j(0, 0.02)])
-    arm = arm_ik(ctx.dims, wrist, BOTTLE, unit((1.0, -0.25, 0.2)), np.array([0.0, -1.0, 0.0]), (0.0, 0.7, -1.0))
-    return replace(ctx.rest, head_pitch=0.0).with_arm("right", arm)
+    back = ctx.rest_world_dir()
+    bottle = ctx.meet(MEET["cheers"]) + np.array([0.0, 0.0, ctx.j(0, 0.02)]) - clink * back
+    wrist = bottle + 0.05 * back + np.array([0.0, 0.0, -0.04])
+    pose = lean_in(ctx, replace(ctx.rest, head_pitch=0.0), "right", wrist)
+    arm = _offer_arm(ctx, pose, "right", wrist, BOTTLE, (1.0, -0.25, 0.2), (0.0, -1.0, 0.0), (0.0, 0.7, -1.0))
+    return pose.with_arm("right", arm)
 
 
 def cancel(ctx: GestureContext, tau: float) -> Pose:
@@ -884,37 +978,48 @@ def palmup(ctx: GestureContext, tau: float) -> Pose:
     return replace(ctx.rest, head_pitch=0.3).with_arm(_free_hand(ctx, "right"), arm)
 
 
-def _offer(ctx: GestureContext, side: str, height: float, fingers: np.ndarray) -> Pose:
-    """One arm extended toward the robot, palm up, an object resting on it."""
-    d = ctx.dims.upper + ctx.dims.fore
-    wrist = np.array([0.82 * d, -0.12 * d + ctx.j(0, 0.02), height * d])
-    arm = arm_ik(ctx.dims, wrist, fingers, unit((1.0, -0.2, 0.0)), np.array([0.0, 0.1, 1.0]), (0.0, 0.5, -1.0))
-    return replace(ctx.rest, lean=0.12, head_pitch=0.2).with_arm(side, arm)
+def _side_y(ctx: GestureContext, side: str) -> np.ndarray:
+    """The world direction of ``side`` (outward) for the upright, unturned human."""
+    out: np.ndarray = rot_z(ctx.root.yaw) @ np.array([0.0, SIGN[side], 0.0])
+    return out
+
+
+def _offer(ctx: GestureContext, side: str, fingers: np.ndarray, meet: str) -> Pose:
+    """One arm extended over the table toward the robot (:data:`MEET`), palm up, an object on it."""
+    back = ctx.rest_world_dir()
+    wrist = ctx.meet(MEET[meet]) + 0.05 * back + np.array([0.0, ctx.j(0, 0.02), -0.02])
+    pose = lean_in(ctx, replace(ctx.rest, head_pitch=0.2), side, wrist)
+    arm = _offer_arm(ctx, pose, side, wrist, fingers, (1.0, -0.2, 0.0), (0.0, 0.1, 1.0), (0.0, 0.5, -1.0))
+    return pose.with_arm(side, arm)
 
 
 def handing_plate(ctx: GestureContext, tau: float) -> Pose:
-    """Handing a plate: both arms extended, palms up side by side, the plate on the right palm."""
-    d = ctx.dims.upper + ctx.dims.fore
-    pose = replace(ctx.rest, lean=0.12, head_pitch=0.3)
+    """Handing a plate: leaning in, both arms extended toward the robot (:data:`MEET`), palms up
+    side by side, the plate on the right palm."""
+    back = ctx.rest_world_dir()
+    centre = ctx.meet(MEET["handing_plate"]) + np.array([0.0, 0.0, ctx.j(0, 0.02)])
+    wrists = {s: centre + 0.05 * back + 0.09 * _side_y(ctx, s) - np.array([0.0, 0.0, 0.02]) for s in SIDES}
+    pose = lean_in(ctx, replace(ctx.rest, head_pitch=0.3), "right", wrists["right"])
     for side in SIDES:
-        wrist = np.array([0.8 * d, -(ctx.dims.shoulder_half - 0.08), -0.42 * d + ctx.j(0, 0.02)])
-        arm = arm_ik(ctx.dims, wrist, HOLD, unit((1.0, -0.15, 0.0)), np.array([0.0, 0.0, 1.0]), (0.0, 0.4, -1.0))
+        arm = _offer_arm(ctx, pose, side, wrists[side], HOLD, (1.0, -0.15, 0.0), (0.0, 0.0, 1.0), (0.0, 0.4, -1.0))
         pose = pose.with_arm(side, arm)
     return pose
 
 
 def handing_cap(ctx: GestureContext, tau: float) -> Pose:
-    """Handing the cap: the left arm extended toward the robot, the cap on the palm."""
-    return _offer(ctx, "left", -0.35, HOLD)
+    """Handing the cap: leaning in, the left arm extended toward the robot, the cap on the palm."""
+    return _offer(ctx, "left", HOLD, "handing_cap")
 
 
 def handing_file(ctx: GestureContext, tau: float) -> Pose:
-    """Handing a file: both hands hold the paper out at chest height, pinched at its sides."""
-    d = ctx.dims.upper + ctx.dims.fore
-    pose = replace(ctx.rest, lean=0.1, head_pitch=0.2)
+    """Handing a file: leaning in, both hands hold the paper out toward the robot (:data:`MEET`),
+    pinched at its sides."""
+    back = ctx.rest_world_dir()
+    centre = ctx.meet(MEET["handing_file"]) + np.array([0.0, 0.0, ctx.j(0, 0.02)])
+    wrists = {s: centre + 0.06 * back + 0.11 * _side_y(ctx, s) for s in SIDES}
+    pose = lean_in(ctx, replace(ctx.rest, head_pitch=0.2), "right", wrists["right"])
     for side in SIDES:
-        wrist = np.array([0.78 * d, -(ctx.dims.shoulder_half - 0.11), -0.2 * d + ctx.j(0, 0.02)])
-        arm = arm_ik(ctx.dims, wrist, PINCH, unit((1.0, -0.4, 0.1)), np.array([0.0, -0.6, 1.0]), (0.0, 0.6, -1.0))
+        arm = _offer_arm(ctx, pose, side, wrists[side], PINCH, (1.0, -0.4, 0.1), (0.0, -0.6, 1.0), (0.0, 0.6, -1.0))
         pose = pose.with_arm(side, arm)
     return pose
 

@@ -16,10 +16,16 @@ constraint**, named as such and engaged only by physical conditions:
     that hand touches one of the object's geoms (a MuJoCo contact). The weld's relative pose
     is the one at that moment, so the object does not move when it engages. It releases when
     the fingers are commanded open below :data:`OPEN_CMD`. ``world.held_by`` follows.
-  * a **human** hand takes an object the robot holds when the human's palm comes within
-    :data:`HUMAN_TAKE_M` of it (the human's geoms have no contacts, so distance stands in for
-    touch); then ``held_by`` names the human hand, and the robot opening its fingers leaves
-    the object in the human's hand. The human lets go of an object (its weld, or the
+  * a **human** hand takes an object the robot holds (one the robot did not take from a
+    human) when the human's palm comes within :data:`HUMAN_TAKE_M` of it (the human's geoms
+    have no contacts, so distance stands in for touch) and that hand is free (the
+    ``LeaderHuman``'s ``busy_hands``: not carrying anything, no prop such as the cheers
+    bottle, no touching disturbance such as ``touch_plate`` under way), or when the
+    ``LeaderHuman`` attaches it (a ``take_can`` / ``snatch_sponge``
+    disturbance). Then ``held_by`` names the human hand and the robot's weld is released at
+    once (the two never fight over the object); that robot hand engages on the object again
+    only after it has opened. While the ``LeaderHuman``'s ``attach`` stand-in carries an
+    object, no human weld holds it. The human lets go of an object (its weld, or the
     ``LeaderHuman.attach`` stand-in when a ``human`` is set) once a robot hand has held it for
     :data:`HANDOVER_RELEASE_S`: the giver lets go when the taker has it.
 
@@ -53,7 +59,19 @@ HUMAN_TAKE_M = 0.08
 HANDOVER_RELEASE_S = 0.3
 """The human lets go this long after a robot hand engaged on the object it holds (s)."""
 
+TAKING_ACTS = ("take_can", "snatch_sponge")
+"""The human's disturbances that take an object (``rhino_bt.sim.human.TAKING_ACTS``); during
+the others (``touch_plate``, ``cover_paper``) a human hand near a held object takes nothing."""
+SIDES = ("left", "right")
+
 _FINGERS = ("index_proximal_joint", "middle_proximal_joint", "ring_proximal_joint", "pinky_proximal_joint")
+
+
+def _holding(human: Any) -> dict[str, str]:
+    """What a ``LeaderHuman``'s ``attach`` stand-in carries (object -> hand); {} without one."""
+    held = getattr(human, "holding", None) if human is not None else None
+    held = held() if callable(held) else held
+    return dict(held) if held else {}
 
 
 def _weld_name(holder: str, obj: str) -> str:
@@ -132,6 +150,10 @@ class GraspConstraints:
         self.engaged: dict[str, str] = {}
         """holder -> object whose weld is active."""
         self._engaged_at: dict[str, float] = {}
+        self._from_human: dict[str, str] = {}
+        """robot holder -> the object it engaged while a human held it (a hand-over to the robot)."""
+        self._robbed: dict[str, str] = {}
+        """robot holder -> the object a human took from it (not engaged again until the hand opens)."""
         self._human_palm_sites = {
             h: (
                 int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{h}_wrist")),
@@ -199,6 +221,7 @@ class GraspConstraints:
         """Deactivate ``holder``'s weld; ``held_by`` is cleared if it named this holder."""
         obj = self.engaged.pop(holder, None)
         self._engaged_at.pop(holder, None)
+        self._from_human.pop(holder, None)
         if obj is None:
             return
         self.world.data.eq_active[self.eq[holder, obj]] = 0
@@ -212,6 +235,8 @@ class GraspConstraints:
             self.world.data.eq_active[i] = 0
         self.engaged.clear()
         self._engaged_at.clear()
+        self._from_human.clear()
+        self._robbed.clear()
 
     def holding(self, holder: str) -> str | None:
         """The object ``holder``'s weld holds, or None."""
@@ -225,6 +250,8 @@ class GraspConstraints:
         for holder in ROBOT_HANDS:
             cmd, meas = self.closure(holder)
             held = self.engaged.get(holder)
+            if cmd < OPEN_CMD:
+                self._robbed.pop(holder, None)
             if held is not None:
                 if cmd < OPEN_CMD:
                     self.release(holder)
@@ -233,21 +260,52 @@ class GraspConstraints:
                 for obj in self.objects:
                     if any(o == obj for h, o in self.engaged.items() if h in ROBOT_HANDS):
                         continue
+                    if self._robbed.get(holder) == obj:
+                        continue
                     if self.touching(holder, obj):
+                        from_human = (self.world.held_by.get(obj) or "").startswith("human") or obj in _holding(
+                            self.human
+                        )
                         self.engage(holder, obj)
+                        if from_human:
+                            self._from_human[holder] = obj
                         break
-        # hand-over robot -> human: a human palm at an object a robot hand holds takes it
+        # hand-over robot -> human: the LeaderHuman's stand-in took it, or a free human palm
+        # is at an object a robot hand holds; the robot's weld lets go at once
+        human = self.human
+        attached = _holding(human)
+        busy: set[str] = set(getattr(human, "busy_hands", ()) or ()) if human is not None else set()
+        act = getattr(human, "disturbing", None) if human is not None else None
+        if act is not None and act not in TAKING_ACTS:
+            busy = set(SIDES)  # a touching act (touch_plate, cover_paper) takes nothing
         for rholder in ROBOT_HANDS:
             given = self.engaged.get(rholder)
-            if given is None or (self.world.held_by.get(given) or "").startswith("human"):
+            if given is None or self._from_human.get(rholder) == given:
                 continue
-            for hholder in self.human_body:
-                if (hholder, given) not in self.eq or hholder in self.engaged:
-                    continue
-                palm = self.human_palm(hholder)
-                if palm is not None and np.linalg.norm(palm - self.world.object_pos(given)) <= HUMAN_TAKE_M:
-                    self.engage(hholder, given)
-                    break
+            taker: str | None = None
+            if given in attached:
+                taker = f"human_{attached[given]}"
+            elif not (self.world.held_by.get(given) or "").startswith("human"):
+                for hholder in self.human_body:
+                    if (hholder, given) not in self.eq or hholder in self.engaged:
+                        continue
+                    if hholder.removeprefix("human_") in busy:
+                        continue
+                    palm = self.human_palm(hholder)
+                    if palm is not None and np.linalg.norm(palm - self.world.object_pos(given)) <= HUMAN_TAKE_M:
+                        self.engage(hholder, given)
+                        taker = hholder
+                        break
+            if taker is not None:
+                self.release(rholder)
+                self._robbed[rholder] = given
+                self.world.hold(given, taker)
+        # the LeaderHuman's stand-in carries an object: no human weld holds it as well
+        for hholder in list(self.human_body):
+            carried = self.engaged.get(hholder)
+            if carried is not None and carried in attached:
+                self.release(hholder)
+                self.world.hold(carried, f"human_{attached[carried]}")
         # hand-over human -> robot: the human lets go once the robot has held it a while
         for rholder in ROBOT_HANDS:
             taken = self.engaged.get(rholder)
@@ -257,9 +315,6 @@ class GraspConstraints:
                 if self.engaged.get(hholder) == taken and self._engaged_at.get(hholder, t) < self._engaged_at[rholder]:
                     self.release(hholder)
                     self.world.hold(taken, rholder)
-            human = self.human
-            held = getattr(human, "holding", None) if human is not None else None
-            held = held() if callable(held) else held
-            if human is not None and held and taken in held:
+            if human is not None and taken in _holding(human):
                 human.release(taken)
                 self.world.hold(taken, rholder)

@@ -550,6 +550,7 @@ class LeaderHuman:
         self._boxes: dict[str, tuple[int, np.ndarray, np.ndarray] | None] = {}
         self._t = 0.0
         self._shown = "idle"
+        self._props_shown: set[str] = set()
         self._pose = self._rest(0.0)
         for name, hand in (holding or {}).items():
             self.attach(name, hand)
@@ -640,6 +641,7 @@ class LeaderHuman:
             rest=rest,
             box=self._box,
             holding={n: h.hand for n, h in self._held.items()},
+            robot_base=(float(self.base_pos[0]), float(self.base_pos[1]), float(self.base_pos[2])),
         )
 
     def _begin(self, i: int, span: _Span) -> None:
@@ -683,6 +685,15 @@ class LeaderHuman:
         """What the human holds: object -> hand."""
         return {n: h.hand for n, h in self._held.items()}
 
+    @property
+    def busy_hands(self) -> set[str]:
+        """The hands that hold something at the last ``step``: a carried object or a shown prop
+        (the bottle or the phone, in the right hand). A busy hand takes nothing from the robot."""
+        busy = {h.hand for h in self._held.values()}
+        if self._props_shown:
+            busy.add("right")
+        return busy
+
     def step(self, t: float) -> None:
         """Pose the human at time ``t`` (s) and update the held objects.
 
@@ -725,9 +736,10 @@ class LeaderHuman:
             self._follow(held, pos, rot, t)
         for name in list(self._placing):
             self._place(self._placing[name], t)
+        self._props_shown = {label for label, w in props.items() if w >= 0.5}
         for label, geom in self._props.items():
             if geom >= 0:
-                self.model.geom_rgba[geom][3] = 1.0 if props[label] >= 0.5 else 0.0
+                self.model.geom_rgba[geom][3] = 1.0 if label in self._props_shown else 0.0
         if self.update:
             mujoco.mj_kinematics(self.model, self.data)
             mujoco.mj_camlight(self.model, self.data)

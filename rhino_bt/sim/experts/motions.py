@@ -66,8 +66,20 @@ WAVE_LOCK = 0.15
 WAVE_DEFAULT_HZ = 1.5
 """The robot's wave frequency before the human's rhythm is known."""
 
-CLEAR_M = 0.07
-"""A reaching palm first rises to this far above the table top."""
+CLEAR_M = 0.15
+"""A reaching palm first rises (to the ready pose) to this far above the table top (m)."""
+
+IK_RETRY_M = 0.02
+"""A warm-started IK solution farther than this from its target (m) tries the seed poses too."""
+
+_IK_SEEDS = (
+    np.array([-0.6, 0.3, 0.0, -0.3, 0.0]),
+    np.array([-0.8, 0.2, 0.0, 1.2, 0.0]),
+    np.array([-0.5, 0.3, 0.3, 0.6, 0.0]),
+    np.array([-0.3, 0.1, 0.0, 0.2, 0.0]),
+    np.array([-1.0, 0.0, 0.0, 0.5, 0.0]),
+)
+"""Left-arm seed poses of the multi-seed IK (mirrored for the right arm)."""
 
 CHEERS_SHORT_M = 0.06
 """The can hand stops this far short of the bottle (toward the robot)."""
@@ -81,7 +93,7 @@ _PHOTO_ARM = np.array([-0.5, 1.0, 0.3, -0.8, 0.6])
 _THUMB_ARM = np.array([-0.6, 0.3, 0.0, -0.3, 1.5])
 _SPREAD_ARM = np.array([-0.4, 0.8, 0.0, 0.0, -1.4])
 _REACH_ARM = np.array([-0.6, 0.3, 0.0, -0.3, 0.0])
-_READY_ARM = _REACH_ARM
+_READY_ARM = np.array([0.9, 0.2, 0.0, -0.6, 0.0])
 # hands: thumb yaw, thumb pitch, index, middle, ring, pinky
 _OPEN = np.array([0.1, 0.0, 0.05, 0.05, 0.05, 0.05])
 _SPREAD = np.zeros(6)
@@ -262,22 +274,49 @@ class MotionExpert:
     def _look(self, q: np.ndarray, target: np.ndarray | None) -> np.ndarray:
         return look_at(self.profile, q, _DEFAULT_LOOK if target is None else target)
 
+    def _solve(self, q: np.ndarray, side: str, target: np.ndarray, iterations: int) -> np.ndarray:
+        """Damped least squares from ``q``; from the :data:`_IK_SEEDS` too when that stalls
+        more than :data:`IK_RETRY_M` away (the closest wins; a seed must beat ``q``'s solution by
+        :data:`IK_RETRY_M`, so that the arm does not hop between near-equal solutions)."""
+        best = solve_reach(self.kinematics, self.profile, q, side, target, iterations=iterations)
+        err = self._palm_error(best, side, target)
+        if err <= IK_RETRY_M:
+            return best
+        arm = self.profile.arm_group(side).slice
+        for seed in _IK_SEEDS:
+            q0 = q.copy()
+            q0[arm] = arm_pose(side, seed)
+            cand = solve_reach(self.kinematics, self.profile, q0, side, target, iterations=2 * iterations)
+            e = self._palm_error(cand, side, target)
+            if e < err - IK_RETRY_M:
+                best, err = cand, e
+        return best
+
+    def _palm_error(self, q: np.ndarray, side: str, target: np.ndarray) -> float:
+        palm = self.kinematics.link_frames(q)[f"{side}_palm"][:3, 3]
+        return float(np.linalg.norm(palm - target))
+
     def _reach(self, q: np.ndarray, side: str, target: np.ndarray) -> np.ndarray:
         """``q`` with the ``side`` arm solved toward ``target``, warm-started from the command.
 
         While the palm is still low (below the table top + :data:`CLEAR_M`), the arm first
-        goes to a ready pose (forearm forward above the table) in joint space, so that the
-        forearm does not sweep through the table's edge and the IK starts from a good pose.
+        goes to a ready pose in joint space (upper arm back, forearm up: the palm rises in
+        front of the chest, behind the table's edge, so that the fingers and forearm do not
+        catch under it; from there to any reach over the table the palm stays above it); then
+        the IK follows the target, warm-started from the last command, with a multi-seed retry
+        when it stalls.
         """
         palm = self.world.palm_pos(side) - self.view.pelvis
-        if palm[2] < self._table_z + CLEAR_M and not self._ready:
+        if not self._ready and palm[2] < self._table_z + CLEAR_M:
             self._set_arm(q, side, _READY_ARM)
             return q
         self._ready = True
+        target = np.array(target, dtype=float)
+        target[2] = max(float(target[2]), self._table_z + CLEAR_M)
         seed = q.copy()
         arm = self.profile.arm_group(side).slice
         seed[arm] = self._q[arm]
-        return solve_reach(self.kinematics, self.profile, seed, side, target, iterations=25)
+        return self._solve(seed, side, target, 25)
 
     # ------------------------------------------------------------------ motions
 

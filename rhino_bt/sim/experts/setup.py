@@ -11,11 +11,19 @@
   ``timeout_s``. Success is the skill's success check (:data:`rhino_bt.sim.success.SUCCESS_CHECKS`)
   at that moment; a periodic skill (threshold 1.0, e.g. brush_with_sponge) succeeds when its
   check holds at the timeout.
+- ``run_episode(..., timeline=[DisturbEvent(1.0, "take_can", 2.0), ...])`` plays a script
+  timeline against the skill: once the start is prepared, a fresh ``LeaderHuman`` is built
+  with that timeline, its event times counted from the skill's start, and ``on_hold =
+  world.hold`` (so that ``world.held_by`` knows what the human takes); it is posed every tick
+  (after the physics, so before the policy's next step), and the grasp rules know it.
+  ``EpisodeResult.reactions`` is the expert's reaction log (sim times, ``start`` / ``end``),
+  ``EpisodeResult.t0`` the sim time at which the skill started.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +33,7 @@ from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.policies.base import Policy, PolicyInput
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-from rhino_bt.scenario import Scenario, Skill
+from rhino_bt.scenario import Scenario, Skill, TimelineEvent
 from rhino_bt.sim.experts import dining, office
 from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import TIMESTEP, World, build_world
@@ -64,6 +72,8 @@ class EpisodeResult:
     timed_out: bool
     prepared: bool = True
     reactions: tuple[tuple[float, str, str], ...] = ()
+    t0: float = 0.0
+    """The sim time at which the skill started (the timeline's zero)."""
 
 
 def _scenario(scenario: Scenario | str) -> Scenario:
@@ -91,8 +101,12 @@ def drive(
     human: Any = None,
     occupancy: dict[str, str] | None = None,
     stop_on_success: bool = True,
+    on_step: Any = None,
 ) -> tuple[float, float, bool]:
     """Run ``policy`` for ``skill`` at ``rate_hz`` until it succeeds or times out.
+
+    Each tick: the policy's step, the physics (``world.step``), then ``human.step`` at the new
+    sim time (so the human is posed before the policy's next step), then ``on_step()``.
 
     Returns:
         (elapsed s, last progress, whether it ran to the time limit).
@@ -113,6 +127,8 @@ def drive(
         elapsed += dt
         if human is not None:
             human.step(float(world.data.time))
+        if on_step is not None:
+            on_step()
     return elapsed, progress, True
 
 
@@ -153,6 +169,8 @@ def run_episode(
     ood: bool,
     max_s: float | None = None,
     profile: RobotProfile | None = None,
+    timeline: Sequence[TimelineEvent] = (),
+    on_step: Any = None,
 ) -> EpisodeResult:
     """One episode of ``skill_name`` driven by its expert (module docstring).
 
@@ -164,6 +182,10 @@ def run_episode(
         ood: the out-of-distribution world.
         max_s: a time limit shorter than the skill's timeout.
         profile: the robot profile (default: H1).
+        timeline: script events the human plays during the skill (e.g. ``DisturbEvent``), their
+            times counted from the skill's start.
+        on_step: called ``(world, human, policy)`` after every tick of the skill (for tests
+            and logs), or None.
 
     Returns:
         The episode's result.
@@ -183,12 +205,21 @@ def run_episode(
     world.grasp.human = human
     prepared = prepare_start(world, skill_name, kinematics, human, sc)
     skill = sc.skills[skill_name]
-    policy = ExpertPolicies(world, kinematics, prof, human=human).policy_for(skill)
-    start = SkillStart.capture(world)
     if not prepared:
         return EpisodeResult(skill_name, False, 0.0, 0.0, False, prepared=False)
-    elapsed, progress, timed_out = drive(world, policy, skill, rate_hz=sc.rate_hz, max_s=max_s, human=human)
+    t0 = float(world.data.time)
+    if timeline:
+        events = [replace(e, t=e.t + t0) for e in timeline]
+        human = LeaderHuman(world.model, world.data, person, events, sc.id, base_pos=tuple(pelvis), on_hold=world.hold)
+        human.step(t0)
+        world.grasp.human = human
+    policy = ExpertPolicies(world, kinematics, prof, human=human).policy_for(skill)
+    start = SkillStart.capture(world)
+    watch = None if on_step is None else (lambda: on_step(world, human, policy))
+    elapsed, progress, timed_out = drive(
+        world, policy, skill, rate_hz=sc.rate_hz, max_s=max_s, human=human, on_step=watch
+    )
     periodic = skill.success.threshold >= 1.0
     ok = bool(SUCCESS_CHECKS[skill_name](world, start)) and (not timed_out or periodic)
     reactions = tuple(getattr(policy, "reaction_log", ()))
-    return EpisodeResult(skill_name, ok, float(np.round(elapsed, 4)), progress, timed_out, True, reactions)
+    return EpisodeResult(skill_name, ok, float(np.round(elapsed, 4)), progress, timed_out, True, reactions, t0)
