@@ -22,7 +22,7 @@ WORKING = {
     "pick_stamp": "office",
     "place_stamp": "office",
 }
-"""Skills whose expert works (stamp_paper's is partial, about 70 %: not claimed here)."""
+"""Skills whose expert works here (stamp_paper and toggle_lamp: tests/test_experts_office.py)."""
 CASES = [(skill, sc, seed, False) for skill, sc in WORKING.items() for seed in (0, 1, 2)] + [
     (skill, sc, 100, True) for skill, sc in WORKING.items()
 ]

@@ -16,9 +16,11 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert
+from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert
 
 _UP = np.array([0.0, 0.0, 1.0])
+_UPRIGHT_OK = 2e-5
+"""An upright reach this close (squared residual: ~4 mm, ~2 degrees) is taken."""
 
 
 class PickExpert(ScriptedExpert):
@@ -180,16 +182,28 @@ def hand_over_paper(expert: ScriptedExpert, margin: float = 0.03, height: float 
 
 
 class StampPaper(ScriptedExpert):
-    """stamp_paper: over the paper's centre, down until the face marks it once, up.
+    """stamp_paper: lift the stamp, over the paper's centre, press down until the face marks the
+    paper once, straight up.
 
-    PARTIAL: about 70 % of layouts; in the others the stamp, tilted in the hand, stops a few
-    millimetres above the paper (the hand meets the table first) and makes no mark.
+    The stamp sits in the hand at whatever tilt the grasp left it; with a position-only reach it
+    reached the paper tilted by up to ~27 degrees and the hand met the table first (no mark in
+    ~30 % of layouts). So the press pose also sets the stamp's axis vertical: damped
+    Gauss-Newton on the arm's five joints for the stamp's origin (its face) and its z axis, with
+    the stamp's pose in the palm frame measured when the skill starts, the goal moved in 2 cm
+    steps from where the stamp is (continuation keeps the arm on one IK branch), seed poses only
+    when that stalls. The pose over the paper is solved from the press pose upwards on the same
+    branch (less upright where the joint ranges demand it), so the press is a short, slow,
+    near-vertical move; a via pose is added when the joint-space move from the lift to there
+    would take the stamp within 5 cm of the table. The press aims 2 cm below the paper's top and
+    ends the moment the mark is made (a compliant descent); then the hand goes straight up.
 
     Reaction ``hand_over_paper``: a human hand over the paper withdraws the stamp (kept in the
     hand) to the start pose; the plan starts over when the paper is clear.
     """
 
     expected_phases = 4
+    tilt_weight = 0.15
+    """Weight of the stamp axis' horizontal components against the face position (m per unit)."""
 
     def __init__(self, *args: object, **kwargs: object) -> None:
         super().__init__(*args, **kwargs)  # type: ignore[arg-type]
@@ -199,45 +213,130 @@ class StampPaper(ScriptedExpert):
                      open_hand=False)
         )
 
+    def _stamp_in_palm(self) -> np.ndarray:
+        """The stamp's pose in the right palm frame now (4 x 4), from the measured joints."""
+        palm = self.kinematics.link_frames(self.world.robot_q())["right_palm"]
+        stamp = np.eye(4)
+        stamp[:3, :3] = self.world.data.xmat[self.world.objects["stamp"].body_id].reshape(3, 3)
+        stamp[:3, 3] = self.obj("stamp") - self.pelvis
+        rel: np.ndarray = np.linalg.solve(palm, stamp)
+        return rel
+
+    def _stamp_pose(self, q: np.ndarray, rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(world origin, z axis) of the held stamp at joints ``q``."""
+        t = self.kinematics.link_frames(q)["right_palm"] @ rel
+        return t[:3, 3] + self.pelvis, t[:3, 2]
+
+    def _solve_upright(
+        self, q: np.ndarray, rel: np.ndarray, point: np.ndarray, iterations: int, tilt: float | None = None
+    ) -> tuple[np.ndarray, float]:
+        """Gauss-Newton from ``q`` (numerical Jacobian, arm clamped to its range): (joints, cost)."""
+        sl = self.profile.arm_group("right").slice
+        lower, upper = self.profile.lower[sl], self.profile.upper[sl]
+
+        def resid(qq: np.ndarray) -> np.ndarray:
+            p, z = self._stamp_pose(qq, rel)
+            return np.concatenate([p - point, w * z[:2]])
+
+        w = self.tilt_weight if tilt is None else tilt
+        out = q.copy()
+        r = resid(out)
+        best, best_cost = out.copy(), float(r @ r)
+        eps = 1e-4
+        for _ in range(iterations):
+            jac = np.zeros((5, 5))
+            for i in range(5):
+                dq = out.copy()
+                dq[sl.start + i] += eps
+                jac[:, i] = (resid(dq) - r) / eps
+            step = -np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(5), jac.T @ r)
+            out[sl] = np.clip(out[sl] + np.clip(step, -0.3, 0.3), lower, upper)
+            r = resid(out)
+            cost = float(r @ r)
+            if cost < best_cost:
+                best, best_cost = out.copy(), cost
+            if cost < 1e-6:
+                break
+        return best, best_cost
+
+    def reach_upright(
+        self, q: np.ndarray, rel: np.ndarray, point: np.ndarray, iterations: int = 60, *, seeds: bool = True,
+        tilt: float | None = None,
+    ) -> np.ndarray:
+        """``q`` with the right arm solved to put the stamp's origin at ``point`` (world), axis up.
+
+        From ``q`` first; when that stalls (a local minimum), from the base class's seed poses
+        too: the closest to the goal wins, and among near-equals the one nearest ``q``.
+        """
+        sl = self.profile.arm_group("right").slice
+        here = self._stamp_pose(q, rel)[0]
+        n = max(1, int(np.ceil(float(np.linalg.norm(point - here)) / 0.02)))
+        best, cost = q, np.inf
+        for k in range(1, n + 1):  # continuation: the goal moved in 2 cm steps keeps the arm's branch
+            goal = here + (point - here) * k / n
+            best, cost = self._solve_upright(best, rel, goal, 30 if k < n else iterations, tilt)
+        if cost <= _UPRIGHT_OK or not seeds:
+            return best
+        sign = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+        cands = [(cost, best)]
+        for seed in _IK_SEEDS:
+            q0 = q.copy()
+            q0[sl] = seed * sign
+            q0 = self.reach(q0, "right", point + (self.palm_of(q0, "right") - self._stamp_pose(q0, rel)[0]))
+            cand, c = self._solve_upright(q0, rel, point, iterations)
+            cands.append((c, cand))
+        low = min(c for c, _ in cands)
+        ok = max(low, _UPRIGHT_OK)
+        good = [(float(np.linalg.norm(qq[sl] - q[sl])), i) for i, (c, qq) in enumerate(cands) if c <= ok]
+        return cands[min(good)[1]][1]
+
+    def _clearance(self, qa: np.ndarray, qb: np.ndarray, rel: np.ndarray) -> float:
+        """The lowest height (world z) of the stamp's origin on the joint-space line ``qa`` -> ``qb``."""
+        return min(float(self._stamp_pose(qa + (qb - qa) * s, rel)[0][2]) for s in np.linspace(0.0, 1.0, 21))
+
+    def _via(self, qa: np.ndarray, qb: np.ndarray, rel: np.ndarray, floor: float) -> np.ndarray | None:
+        """A pose to pass through when the joint-space move ``qa`` -> ``qb`` would take the stamp
+        below ``floor`` (world z): the move's middle pose, raised; None when no via is needed."""
+        if self._clearance(qa, qb, rel) >= floor:
+            return None
+        mid: np.ndarray = 0.5 * (qa + qb)
+        best, best_clear = mid, -np.inf
+        for rise in (0.05, 0.10, 0.15, 0.20):
+            p = self._stamp_pose(mid, rel)[0]
+            cand = self.reach(mid, "right", self.palm_of(mid, "right") + _UP * (max(p[2], floor) - p[2] + rise))
+            clear = min(self._clearance(qa, cand, rel), self._clearance(cand, qb, rel))
+            if clear > best_clear:
+                best, best_clear = cand, clear
+            if clear >= floor:
+                break
+        return best
+
     def plan(self) -> Iterator[Phase]:
         assert self.start is not None
         marks0 = self.world.stamp_marks
-        offset = self.world.palm_pos("right") - self.obj("stamp")
+        rel = self._stamp_in_palm()
         paper = self.obj("paper")
-        face_z = paper[2] + 0.001
-        spot = np.array([paper[0], paper[1], face_z]) + offset
-        q = self.look(self.q(), paper)
-        q = self.reach(q, "right", spot + _UP * 0.10)
-        yield Phase("over", q, min_s=0.8)
-        q = self.reach(q, "right", spot - _UP * 0.01)
-        yield Phase("press", q, min_s=1.0, speed=0.08, until=lambda: self.world.stamp_marks > marks0, early=True)
-        q = self.reach(self.q(), "right", spot + _UP * 0.10)
-        yield Phase("up", q, min_s=0.6)
-
-
-class ToggleLamp(ScriptedExpert):
-    """toggle_lamp: the left hand over the lamp's button, press until the lamp toggles, up.
-
-    NOT WORKING YET (the press does not push the button past its toggle depth), so it is not in
-    :data:`EXPERTS` and toggle_lamp runs the reach stand-in.
-    """
-
-    expected_phases = 4
-    arms = ("left",)
-
-    def plan(self) -> Iterator[Phase]:
-        lamp0 = self.world.lamp_on
-        button = self.obj("lamp_switch") + _UP * 0.012
-        q = self.look(self.hand(self.q(), "left", HAND_CLOSED), button)
-        for phase in self.raise_phases(q, ("left",)):
-            q = phase.target
-            yield phase
-        q = self.reach(q, "left", button + _UP * 0.08)
-        yield Phase("over", q, min_s=0.8)
-        q = self.reach(q, "left", button - _UP * 0.035)
-        yield Phase("press", q, min_s=0.8, speed=0.08, until=lambda: self.world.lamp_on != lamp0, early=True)
-        q = self.reach(self.q(), "left", button + _UP * 0.10)
-        yield Phase("up", q, min_s=0.6)
+        top = np.array([paper[0], paper[1], paper[2] + self.world.objects["paper"].half_size[2]])
+        q0 = self.look(self.q(), paper)
+        here = self.obj("stamp")
+        lift = self.reach(q0, "right", self.palm_of(q0, "right") + _UP * max(0.0, top[2] + 0.12 - here[2]))
+        yield Phase("lift", lift, min_s=0.6)
+        q = self.reach_upright(lift, rel, top - _UP * 0.02)
+        # straight up from the press pose on the same IK branch (the stamp need not be quite
+        # upright there), so the press itself is a short move
+        goal = top + _UP * 0.06
+        for tilt in (self.tilt_weight, 0.05, 0.0):  # less upright rather than off the press's IK branch
+            over = self.reach_upright(q, rel, goal, seeds=False, tilt=tilt)
+            if float(np.linalg.norm(self._stamp_pose(over, rel)[0] - goal)) <= 0.01:
+                break
+        via = self._via(lift, over, rel, top[2] + 0.05)
+        if via is not None:
+            yield Phase("via", via, min_s=0.5)
+        yield Phase("over", over, min_s=0.8)
+        yield Phase("press", q, min_s=2.0, speed=0.06, until=lambda: self.world.stamp_marks > marks0, early=True)
+        q = self.q()
+        q = self.reach(q, "right", self.palm_of(q, "right") + _UP * 0.08)
+        yield Phase("up", q, min_s=0.5)  # straight up from where the press stopped: no second touch
 
 
 EXPERTS: dict[str, type[ScriptedExpert]] = {
