@@ -21,14 +21,13 @@ from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import World, build_world
 
 WORKING = ("pick_plate_from_table", "place_plate_to_stack", "brush_with_sponge")
-"""The dining skills whose expert works (the others run the reach stand-in). get_plate_from_human's
-expert works when the human holds the plate and offers it (tested below with such a human), but
-run_episode cannot start a human holding the plate yet, so it is not registered."""
+"""The dining skills whose expert this file sweeps; the hand-over skills (get_plate_from_human,
+handover_plate, pick_tissue) are tested in tests/test_experts_handover.py."""
 CASES = [(skill, seed, False) for skill in WORKING for seed in (0, 1, 2)] + [(skill, 100, True) for skill in WORKING]
 
 
 def test_registered() -> None:
-    assert set(D.EXPERTS) == set(WORKING)
+    assert set(WORKING) <= set(D.EXPERTS)
     assert set(WORKING) <= set(EXPERTS)
     assert D.PREREQUISITES["place_plate_to_stack"] == ("pick_plate_from_table",)
 
@@ -154,7 +153,7 @@ def test_place_plate_freezes_on_touch_plate_disturbance() -> None:
 
 @pytest.mark.parametrize(("seed", "ood"), [(0, False), (101, True)])
 def test_get_plate_from_offering_human(seed: int, ood: bool) -> None:
-    """Not registered (see WORKING): the expert takes the plate a human holds out (handing_plate)."""
+    """The expert takes the plate a human holds out (handing_plate), with a human built here."""
     person = Person.sample(seed % 4 if not ood else seed)
     world = build_world("dining", seed=seed, ood=ood, person=person)
     pelvis = world.data.xpos[world.model.body("pelvis").id].copy()

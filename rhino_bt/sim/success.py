@@ -158,9 +158,22 @@ def place_can(world: World, start: SkillStart) -> bool:
     return on_table(world, "can")
 
 
+def human_carries(world: World, name: str) -> bool:
+    """The world's ``LeaderHuman`` (``world.grasp.human``) still carries the object, or a human
+    hand holds it (registry)."""
+    human = getattr(world.grasp, "human", None)
+    held = getattr(human, "holding", None) if human is not None else None
+    return with_human(world, name) or bool(held and name in held)
+
+
 def get_plate_from_human(world: World, start: SkillStart) -> bool:
-    """The robot's left hand holds the plate (registry) and the plate is at the left palm."""
-    return world.holder_of("plate") == "robot_left" and near_palm(world, "plate", "left", PLATE_REACH_M)
+    """The robot's left hand holds the plate (registry), the plate is at the left palm, and the
+    human has let go of it."""
+    return (
+        world.holder_of("plate") == "robot_left"
+        and near_palm(world, "plate", "left", PLATE_REACH_M)
+        and not human_carries(world, "plate")
+    )
 
 
 def place_plate_to_stack(world: World, start: SkillStart) -> bool:

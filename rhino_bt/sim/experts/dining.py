@@ -1,14 +1,15 @@
 """Scripted experts for the dining scenario's plate, brush and tissue skills.
 
 Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert`; those that work are
-registered in :data:`EXPERTS` (pick_plate_from_table, place_plate_to_stack, brush_with_sponge).
-Skills not registered here run the reach stand-in until their expert works:
+registered in :data:`EXPERTS` (pick_plate_from_table, place_plate_to_stack, brush_with_sponge,
+and the hand-overs get_plate_from_human, handover_plate, pick_tissue). The hand-overs need the
+human's part, which ``run_episode`` plays from ``rhino_bt.sim.experts.setup.HUMAN_SCRIPTS``:
 
-- get_plate_from_human: :class:`GetPlateFromHuman` takes the plate a human holds out, but
-  ``run_episode`` cannot start an episode with the human holding the plate yet (the handing
-  gesture cannot reach the plate on the table), so it is not registered;
-- handover_plate, pick_tissue: no expert; the human's receiving hand (``palmup``, or idle) is
-  out of the robot's reach.
+- get_plate_from_human: :class:`GetPlateFromHuman` takes the plate the human holds out
+  (``handing_plate``, the human holding the plate from the start);
+- handover_plate, pick_tissue: the robot holds the plate / the pulled tissue out over the table
+  and waits until a human hand takes it (the human's ``hand_near`` reach goes to the object;
+  the grasp rules hand it over when the free palm is within 8 cm).
 
 The H1 hand hangs its fingers about 7 cm below the palm site, so the plate (a 1.6 cm disc) is
 grasped from above: the fingertips pressed on its top near the rim, then closed (the grasp weld
@@ -22,7 +23,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert
+from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, RAISE_Z, Phase, Reaction, ScriptedExpert
 from rhino_bt.sim.experts.manipulation import PlaceExpert, human_hand_points
 from rhino_bt.sim.success import STACK_TOP_Z
 
@@ -169,6 +170,82 @@ class GetPlateFromHuman(ScriptedExpert):
         yield Phase("back", q, min_s=1.0, speed=0.12, until=self.success, wait_s=1.0)
 
 
+class HandoverPlate(ScriptedExpert):
+    """handover_plate: the plate in the left hand held out level over the table toward the human
+    (``give_at``), still until a human hand takes it (the grasp rules: a free human palm
+    within 8 cm of the plate), then the hand opens and draws back."""
+
+    expected_phases = 4
+    arms = ("left",)
+    give_at = np.array([0.42, 0.06, 1.16])
+    """Where the plate's centre is held out (world, m): near the handing gesture's meeting point."""
+
+    def taken(self) -> bool:
+        """A human hand holds the plate."""
+        return (self.world.holder_of("plate") or "").startswith("human")
+
+    def plan(self) -> Iterator[Phase]:
+        plate = self.obj("plate")
+        q = self.look(self.q(), self.give_at)
+        q = carry_reach(self, q, "left", "plate", np.array([plate[0], plate[1], self.give_at[2] + 0.04]), level=0.3)
+        yield Phase("lift", q, min_s=0.6, speed=0.15)
+        q = carry_reach(self, q, "left", "plate", self.give_at, level=0.3)
+        yield Phase("offer", q, min_s=1.0, speed=0.15)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0)
+        if not self.taken():
+            return  # nobody takes it: keep holding the plate
+        q = self.hand(q, "left", HAND_OPEN)
+        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
+        q = self.reach(q, "left", self.world.palm_pos("left") + np.array([-0.10, 0.03, 0.05]))
+        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+
+
+class PickTissue(ScriptedExpert):
+    """pick_tissue: the left hand from above onto the tissue on the tissue box, fingertips on it,
+    close (the grasp engages), pull it up out of the box, hold it out toward the human
+    (``give_at``) until a human hand takes it, open and draw back."""
+
+    expected_phases = 9
+    arms = ("left",)
+    press_z = 0.03
+    """Palm height over the tissue's top at the grasp (m)."""
+    give_at = np.array([0.40, 0.10, 1.20])
+    """Where the tissue is held out (world, m)."""
+
+    def taken(self) -> bool:
+        """A human hand holds the tissue."""
+        return (self.world.holder_of("tissue") or "").startswith("human")
+
+    def plan(self) -> Iterator[Phase]:
+        p = self.obj("tissue")
+        top = p[2] + self.world.objects["tissue"].half_size[2]
+        q = self.look(self.hand(self.q(), "left", HAND_OPEN), p)
+        if self.palm_of(q, "left")[2] < RAISE_Z:  # up over the table edge, well clear of the box
+            q = self.reach(q, "left", np.array([0.10, 0.32, RAISE_Z + 0.12]))
+            yield Phase("raise_left", q, min_s=0.6)
+        grip = np.array([p[0], p[1], top + self.press_z])
+        q = self.reach(q, "left", grip + np.array([-0.04, 0.04, 0.12]))
+        yield Phase("above", q, min_s=0.8)
+        q = self.reach(q, "left", grip)
+        yield Phase("down", q, min_s=0.6, speed=0.1)
+        q = self.hand(q, "left", HAND_CLOSED)
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "tissue"), wait_s=0.8)
+        if not self.holds("left", "tissue"):
+            return
+        q = self.reach(q, "left", self.world.palm_pos("left") + _UP * 0.12)
+        yield Phase("pull", q, min_s=0.8, speed=0.12)
+        q = self.look(q, self.give_at)
+        q = carry_reach(self, q, "left", "tissue", self.give_at)
+        yield Phase("offer", q, min_s=1.0, speed=0.15)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0)
+        if not self.taken():
+            return
+        q = self.hand(q, "left", HAND_OPEN)
+        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
+        q = self.reach(q, "left", self.world.palm_pos("left") + np.array([-0.10, 0.03, 0.05]))
+        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+
+
 PLATE_RADIUS = 0.11
 """The plate's radius (m; rhino_bt.sim.world)."""
 PLATE_HALF_H = 0.008
@@ -293,11 +370,15 @@ EXPERTS: dict[str, type[ScriptedExpert]] = {
     "pick_plate_from_table": PickPlateFromTable,
     "place_plate_to_stack": PlacePlateToStack,
     "brush_with_sponge": BrushWithSponge,
+    "get_plate_from_human": GetPlateFromHuman,
+    "handover_plate": HandoverPlate,
+    "pick_tissue": PickTissue,
 }
 """Skill -> its expert, for the skills of this module whose expert works."""
 
 PREREQUISITES: dict[str, tuple[str, ...]] = {
     "place_plate_to_stack": ("pick_plate_from_table",),
+    "handover_plate": ("pick_plate_from_table",),
     "brush_with_sponge": ("pick_plate_from_table", "pick_sponge"),
 }
 """Skill -> the forward skills an episode runs (in the physics) before it can start."""

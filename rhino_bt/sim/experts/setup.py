@@ -18,12 +18,16 @@
   (after the physics, so before the policy's next step), and the grasp rules know it.
   ``EpisodeResult.reactions`` is the expert's reaction log (sim times, ``start`` / ``end``),
   ``EpisodeResult.t0`` the sim time at which the skill started.
+- A hand-over skill (:data:`HUMAN_SCRIPTS`: get_plate_from_human, handover_plate, pick_tissue)
+  gets its human part the same way: its own timeline (played before any ``timeline`` given),
+  what the human holds at the start (the plate it offers), and where a ``hand_near`` reach goes
+  (the object the robot holds out).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +37,7 @@ from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.policies.base import Policy, PolicyInput
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-from rhino_bt.scenario import Scenario, Skill, TimelineEvent
+from rhino_bt.scenario import HandNearEvent, IntentionEvent, Scenario, Skill, TimelineEvent
 from rhino_bt.sim.experts import dining, office
 from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import TIMESTEP, World, build_world
@@ -49,6 +53,40 @@ PREREQUISITES: dict[str, tuple[str, ...]] = {
     **office.PREREQUISITES,
 }
 """Skill -> the forward skills run (in the physics) before it can start."""
+
+
+@dataclass(frozen=True)
+class HumanSetup:
+    """How the human takes part in a skill that needs one (a hand-over).
+
+    Args:
+        timeline: returns the script events the human plays, their times counted from the
+            skill's start (played before any ``timeline`` given to :func:`run_episode`).
+        holding: what the human holds when the skill starts, object -> hand.
+    """
+
+    timeline: Callable[[], list[TimelineEvent]]
+    holding: Mapping[str, str] = field(default_factory=dict)
+    reach_to: str | None = None
+    """The object a ``hand_near`` reach goes to (its centre plus ``reach_offset``; frozen once a
+    human hand holds it), or None: the default robot point."""
+    near_hand: str = "left"
+    """The hand that reaches during ``hand_near`` events."""
+    reach_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Added to the object's centre (world, m): where the reaching fingertip goes."""
+
+
+HUMAN_SCRIPTS: dict[str, HumanSetup] = {
+    "get_plate_from_human": HumanSetup(lambda: [IntentionEvent(0.0, "handing_plate", hold_s=6.0)], {"plate": "right"}),
+    "handover_plate": HumanSetup(
+        lambda: [HandNearEvent(2.0, 6.0)], reach_to="plate", near_hand="right", reach_offset=(-0.04, 0.0, 0.0)
+    ),
+    "pick_tissue": HumanSetup(
+        lambda: [HandNearEvent(8.5, 5.0)], reach_to="tissue", near_hand="right", reach_offset=(-0.04, 0.0, 0.0)
+    ),
+}
+"""Skill -> the human's part in it: :func:`run_episode` builds its ``LeaderHuman`` from this
+when the skill starts (the skill cannot succeed without the human, e.g. it offers the plate)."""
 
 
 @dataclass(frozen=True)
@@ -160,6 +198,24 @@ def prepare_start(
     return ok
 
 
+def _reach_point(world: World, setup: HumanSetup) -> Callable[[], np.ndarray] | None:
+    """The ``robot_point_fn`` of a :class:`HumanSetup`: its object's centre (plus the offset)
+    until a human hand holds the object, then where it was last (the reach does not chase the
+    object it carries)."""
+    name = setup.reach_to
+    if name is None:
+        return None
+    offset = np.asarray(setup.reach_offset, dtype=float)
+    last: list[np.ndarray] = []
+
+    def point() -> np.ndarray:
+        if not last or not (world.holder_of(name) or "").startswith("human"):
+            last[:] = [world.object_pos(name) + offset]
+        return last[0]
+
+    return point
+
+
 def run_episode(
     scenario: Scenario | str,
     skill_name: str,
@@ -208,9 +264,23 @@ def run_episode(
     if not prepared:
         return EpisodeResult(skill_name, False, 0.0, 0.0, False, prepared=False)
     t0 = float(world.data.time)
-    if timeline:
-        events = [replace(e, t=e.t + t0) for e in timeline]
-        human = LeaderHuman(world.model, world.data, person, events, sc.id, base_pos=tuple(pelvis), on_hold=world.hold)
+    setup = HUMAN_SCRIPTS.get(skill_name)
+    script = [*(setup.timeline() if setup is not None else ()), *timeline]
+    if script or setup is not None:
+        events = [replace(e, t=e.t + t0) for e in script]
+        holding = dict(setup.holding) if setup is not None else {}
+        human = LeaderHuman(
+            world.model,
+            world.data,
+            person,
+            events,
+            sc.id,
+            base_pos=tuple(pelvis),
+            holding=holding,
+            on_hold=world.hold,
+            robot_point_fn=None if setup is None else _reach_point(world, setup),
+            near_hand="left" if setup is None else setup.near_hand,
+        )
         human.step(t0)
         world.grasp.human = human
     policy = ExpertPolicies(world, kinematics, prof, human=human).policy_for(skill)
