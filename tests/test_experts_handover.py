@@ -67,7 +67,8 @@ def test_get_plate_check_needs_the_human_to_let_go() -> None:
 
 def test_human_scripts_are_valid_for_the_scenario() -> None:
     sc = _scenario("dining")
-    for skill, setup in HUMAN_SCRIPTS.items():
+    for skill in HANDOVER:
+        setup = HUMAN_SCRIPTS[skill]
         assert skill in sc.skills
         assert setup.near_hand in ("left", "right")
         assert setup.reach_to is None or setup.reach_to in build_world("dining", seed=0).objects

@@ -15,7 +15,7 @@ from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import World, build_world
 
 WORKING = ("stamp_paper", "toggle_lamp")
-"""Office skills whose expert works (handover_cap, settle_cap, pick_book: not yet)."""
+"""Office skills this file sweeps (the cap hand-overs: tests/test_experts_office_handover.py)."""
 CASES = [(skill, seed, False) for skill in WORKING for seed in (0, 1, 2)] + [(skill, 100, True) for skill in WORKING]
 
 

@@ -9,6 +9,16 @@ Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered i
   The palm site is far from the fingertip, so the reach solves for the fingertip (a point of
   the ``L_index_intermediate`` link) and the finger's direction together: a fist over the
   button meets the lamp's base and pole before the button goes down.
+- ``settle_cap`` (:class:`SettleCap`): the human holds the cap from the start and offers it
+  (``handing_cap``, from ``setup.HUMAN_SCRIPTS``); the right hand comes from above onto the
+  crown's rim, closes (the grasp engages; the human lets go), carries the cap level
+  (:func:`~rhino_bt.sim.experts.dining.carry_reach`) over the hat rack, down onto its top, opens.
+- ``handover_cap`` (:class:`HandoverCap`, not registered): the same grasp on the cap on the
+  rack, lift, hold it out at ``give_at`` until the human's reaching hand takes it, open. It
+  works (10/10 layouts) once its prerequisite settle_cap is run with settle_cap's human part;
+  ``prepare_start`` runs prerequisites with the idle human, so the cap is never offered and the
+  episode is never prepared.
+- ``pick_book``: no expert yet (the reach stand-in).
 """
 
 from __future__ import annotations
@@ -17,7 +27,9 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_OPEN, Phase, ScriptedExpert
+from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert
+from rhino_bt.sim.experts.dining import carry_reach
+from rhino_bt.sim.success import RACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
 
@@ -131,8 +143,122 @@ class ToggleLamp(ScriptedExpert):
         yield Phase("up", self.hand(up, "left", HAND_OPEN), min_s=0.6, until=self.success, wait_s=0.5)
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {"toggle_lamp": ToggleLamp}
-"""Skill -> its expert, for the skills of this module whose expert works."""
+CAP_TOP = 0.08
+"""The cap's crown above its body origin (the origin is at its bottom, m)."""
 
-PREREQUISITES: dict[str, tuple[str, ...]] = {}
+
+class _CapExpert(ScriptedExpert):
+    """The right hand's cap grasp: from above onto the crown's rim (``rim_in`` off its axis,
+    toward the robot's right), fingertips on it, close until the grasp engages."""
+
+    arms = ("right",)
+    rim_in = 0.07
+    """Palm distance from the cap's axis (-y) at the grasp (m)."""
+    press_z = 0.02
+    """Palm height over the cap's crown at the grasp (m)."""
+
+    def grasp_phases(self, q: np.ndarray) -> Iterator[Phase]:
+        """Above, over, down onto the cap, close; the last phase's target is the grasp pose."""
+        p = self.obj("cap")
+        grip = np.array([p[0], p[1] - self.rim_in, p[2] + CAP_TOP + self.press_z])
+        q = self.look(q, p)
+        q = self.reach(q, "right", grip + np.array([-0.05, -0.04, 0.10]))
+        yield Phase("above", q, min_s=0.8)
+        q = self.reach(q, "right", grip + _UP * 0.03)
+        yield Phase("over", q, min_s=0.6, speed=0.12)
+        q = self.reach(q, "right", grip)
+        yield Phase("down", q, min_s=0.5, speed=0.08)
+        q = self.hand(q, "right", HAND_CLOSED)
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("right", "cap"), wait_s=2.0)
+
+
+class SettleCap(_CapExpert):
+    """settle_cap: wait until the human offers the cap (``handing_cap``), take it with the right
+    hand from above, carry it over the hat rack, down onto its top, open, up."""
+
+    expected_phases = 10
+
+    def offered(self) -> bool:
+        """A human hand holds the cap up, still."""
+        lifted = self.obj("cap")[2] > self.world.objects["cap"].base_z + 0.08
+        still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof("cap")][:3])) < 0.02
+        return bool((self.world.holder_of("cap") or "").startswith("human") and lifted and still)
+
+    def plan(self) -> Iterator[Phase]:
+        q = self.look(self.hand(self.q(), "right", HAND_OPEN), self.obj("cap"))
+        for phase in self.raise_phases(q, ("right",)):
+            q = phase.target
+            yield phase
+        yield Phase("wait_offer", q, min_s=0.1, until=self.offered, wait_s=14.0)
+        if not self.offered():
+            return  # nobody offers the cap
+        for phase in self.grasp_phases(q):
+            q = phase.target
+            yield phase
+        if not self.holds("right", "cap"):
+            return
+        yield Phase(
+            "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("cap") == "robot_right", wait_s=1.5
+        )
+        r = self.obj("hat_rack")
+        spot = np.array([r[0], r[1], r[2] + RACK_TOP_Z])
+        q = self.look(q, spot)
+        q = carry_reach(self, q, "right", "cap", np.array([*self.obj("cap")[:2], spot[2] + 0.14]), level=0.3)
+        yield Phase("lift", q, min_s=0.6, speed=0.15)
+        q = carry_reach(self, q, "right", "cap", spot + _UP * 0.10, level=0.3)
+        yield Phase("over_rack", q, min_s=1.0, speed=0.15)
+        q = carry_reach(self, q, "right", "cap", spot + _UP * 0.01, level=0.3)
+        yield Phase("down_rack", q, min_s=0.8, speed=0.08)
+        q = self.hand(q, "right", HAND_OPEN)
+        yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)
+        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.05, 0.0, 0.10]))
+        yield Phase("up", q, min_s=0.6, until=self.success, wait_s=1.5)
+
+
+class HandoverCap(_CapExpert):
+    """handover_cap: the right hand takes the cap off the hat rack from above, lifts it, holds it
+    out toward the human (``give_at``) until a human hand takes it, opens and draws back."""
+
+    expected_phases = 10
+    give_at = np.array([0.48, -0.10, 1.20])
+    """Where the cap's origin (its bottom centre) is held out (world, m)."""
+
+    def taken(self) -> bool:
+        """A human hand holds the cap."""
+        return (self.world.holder_of("cap") or "").startswith("human")
+
+    def plan(self) -> Iterator[Phase]:
+        q = self.look(self.hand(self.q(), "right", HAND_OPEN), self.obj("cap"))
+        for phase in self.raise_phases(q, ("right",)):
+            q = phase.target
+            yield phase
+        for phase in self.grasp_phases(q):
+            q = phase.target
+            yield phase
+        if not self.holds("right", "cap"):
+            return
+        q = carry_reach(self, q, "right", "cap", self.obj("cap") + _UP * 0.08, level=0.3)
+        yield Phase("lift", q, min_s=0.6, speed=0.12)
+        q = self.look(q, self.give_at)
+        q = carry_reach(self, q, "right", "cap", self.give_at, level=0.3)
+        yield Phase("offer", q, min_s=1.0, speed=0.15)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0)
+        if not self.taken():
+            return  # nobody takes it: keep holding the cap
+        q = self.hand(q, "right", HAND_OPEN)
+        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
+        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.10, -0.03, 0.05]))
+        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+
+
+EXPERTS: dict[str, type[ScriptedExpert]] = {
+    "toggle_lamp": ToggleLamp,
+    "settle_cap": SettleCap,
+    "handover_cap": HandoverCap,
+}
+"""Skill -> its expert, for the skills of this module whose expert works. :class:`HandoverCap` is
+not registered yet: its prerequisite settle_cap needs the human's offer, which ``prepare_start``
+does not play (it runs prerequisites with the idle human), so its episodes are never prepared."""
+
+PREREQUISITES: dict[str, tuple[str, ...]] = {"handover_cap": ("settle_cap",)}
 """Skill -> the forward skills an episode runs (in the physics) before it can start."""

@@ -18,10 +18,11 @@
   (after the physics, so before the policy's next step), and the grasp rules know it.
   ``EpisodeResult.reactions`` is the expert's reaction log (sim times, ``start`` / ``end``),
   ``EpisodeResult.t0`` the sim time at which the skill started.
-- A hand-over skill (:data:`HUMAN_SCRIPTS`: get_plate_from_human, handover_plate, pick_tissue)
-  gets its human part the same way: its own timeline (played before any ``timeline`` given),
-  what the human holds at the start (the plate it offers), and where a ``hand_near`` reach goes
-  (the object the robot holds out).
+- A hand-over skill (:data:`HUMAN_SCRIPTS`: get_plate_from_human, handover_plate, pick_tissue,
+  settle_cap, handover_cap) gets its human part the same way (:func:`skill_human`): its own
+  timeline (played before any ``timeline`` given), what the human holds at the start (the plate
+  or cap it offers), and where a ``hand_near`` reach goes (the object the robot holds out). A
+  prerequisite with a human part (settle_cap before handover_cap) gets it too.
 """
 
 from __future__ import annotations
@@ -83,6 +84,10 @@ HUMAN_SCRIPTS: dict[str, HumanSetup] = {
     ),
     "pick_tissue": HumanSetup(
         lambda: [HandNearEvent(8.5, 5.0)], reach_to="tissue", near_hand="right", reach_offset=(-0.04, 0.0, 0.0)
+    ),
+    "settle_cap": HumanSetup(lambda: [IntentionEvent(0.0, "handing_cap", hold_s=6.0)], {"cap": "left"}),
+    "handover_cap": HumanSetup(
+        lambda: [HandNearEvent(7.0, 6.0)], reach_to="cap", near_hand="left", reach_offset=(-0.04, 0.0, 0.0)
     ),
 }
 """Skill -> the human's part in it: :func:`run_episode` builds its ``LeaderHuman`` from this
@@ -189,13 +194,65 @@ def prepare_start(
     from rhino_bt.sim.experts import ExpertPolicies
 
     sc = _scenario(scenario or world.name)
-    factory = ExpertPolicies(world, kinematics, H1, human=human)
     ok = True
     for name in PREREQUISITES.get(skill_name, ()):
         skill = sc.skills[name]
-        drive(world, factory.policy_for(skill), skill, rate_hz=sc.rate_hz, human=human)
+        acting = human
+        if human is not None and name in HUMAN_SCRIPTS:  # the prerequisite needs the human's part too
+            acting = skill_human(world, sc.id, name, human.person, human.base_pos) or human
+        factory = ExpertPolicies(world, kinematics, H1, human=acting)
+        drive(world, factory.policy_for(skill), skill, rate_hz=sc.rate_hz, human=acting)
         ok = ok and bool(SUCCESS_CHECKS[name](world, SkillStart.capture(world)))
+    if human is not None and world.grasp is not None:
+        world.grasp.human = human
     return ok
+
+
+def skill_human(
+    world: World,
+    scenario_id: str,
+    skill_name: str,
+    person: Any,
+    base_pos: tuple[float, ...],
+    timeline: Sequence[TimelineEvent] = (),
+) -> Any:
+    """The leader human that plays a skill's part (:data:`HUMAN_SCRIPTS`) from now on.
+
+    Args:
+        world: the world (its current time is the skill's start).
+        scenario_id: the scenario.
+        skill_name: the skill about to run.
+        person: the simulated person.
+        base_pos: the robot's pelvis position (the human's observations are relative to it).
+        timeline: further events, in seconds from the skill's start (disturbances).
+
+    Returns:
+        A fresh ``LeaderHuman`` posed for now and wired to the grasp constraint, or None when the
+        skill has no human part and no events.
+    """
+    from rhino_bt.sim.human import LeaderHuman
+
+    t0 = float(world.data.time)
+    setup = HUMAN_SCRIPTS.get(skill_name)
+    script = [*(setup.timeline() if setup is not None else ()), *timeline]
+    if not script and setup is None:
+        return None
+    human = LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        [replace(e, t=e.t + t0) for e in script],
+        scenario_id,
+        base_pos=base_pos,
+        holding=dict(setup.holding) if setup is not None else {},
+        on_hold=world.hold,
+        robot_point_fn=None if setup is None else _reach_point(world, setup),
+        near_hand="left" if setup is None else setup.near_hand,
+    )
+    human.step(t0)
+    if world.grasp is not None:
+        world.grasp.human = human
+    return human
 
 
 def _reach_point(world: World, setup: HumanSetup) -> Callable[[], np.ndarray] | None:
@@ -264,25 +321,7 @@ def run_episode(
     if not prepared:
         return EpisodeResult(skill_name, False, 0.0, 0.0, False, prepared=False)
     t0 = float(world.data.time)
-    setup = HUMAN_SCRIPTS.get(skill_name)
-    script = [*(setup.timeline() if setup is not None else ()), *timeline]
-    if script or setup is not None:
-        events = [replace(e, t=e.t + t0) for e in script]
-        holding = dict(setup.holding) if setup is not None else {}
-        human = LeaderHuman(
-            world.model,
-            world.data,
-            person,
-            events,
-            sc.id,
-            base_pos=tuple(pelvis),
-            holding=holding,
-            on_hold=world.hold,
-            robot_point_fn=None if setup is None else _reach_point(world, setup),
-            near_hand="left" if setup is None else setup.near_hand,
-        )
-        human.step(t0)
-        world.grasp.human = human
+    human = skill_human(world, sc.id, skill_name, person, tuple(pelvis), timeline) or human
     policy = ExpertPolicies(world, kinematics, prof, human=human).policy_for(skill)
     start = SkillStart.capture(world)
     watch = None if on_step is None else (lambda: on_step(world, human, policy))
