@@ -239,6 +239,12 @@ class ScriptedExpert:
         dof = int(m.jnt_dofadr[m.body_jntadr[self.world.objects[name].body_id]])
         return slice(dof, dof + 6)
 
+    def offered_by_human(self, name: str) -> bool:
+        """A human hand holds ``name`` up (8 cm over its resting height) and still: it is offered."""
+        lifted = self.obj(name)[2] > self.world.objects[name].base_z + 0.08
+        still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof(name)][:3])) < 0.02
+        return bool((self.world.holder_of(name) or "").startswith("human") and lifted and still)
+
     def plan(self) -> Iterator[Phase]:
         """The skill's phases (overridden by each expert)."""
         yield Phase("hold", self.q(), min_s=1.0)
@@ -336,3 +342,46 @@ class ScriptedExpert:
         if self.success():
             return 1.0
         return min(PROGRESS_CAP, PROGRESS_CAP * self.done_phases / max(1, self.expected_phases))
+
+
+def solve_arm(
+    resid: Callable[[np.ndarray], np.ndarray],
+    q: np.ndarray,
+    arm: slice,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    iterations: int,
+    tol: float,
+) -> tuple[np.ndarray, float]:
+    """Gauss-Newton on one arm's five joints with a numerical Jacobian, clamped to their ranges.
+
+    Args:
+        resid: joints -> residual vector to drive to zero.
+        q: the starting joint vector (profile order).
+        arm: the arm's slice of the joint vector.
+        lower, upper: the arm's joint ranges.
+        iterations: the iteration budget.
+        tol: stop once the squared residual is below this.
+
+    Returns:
+        (the best joints found, their squared residual).
+    """
+    out = q.copy()
+    r = resid(out)
+    best, best_cost = out.copy(), float(r @ r)
+    eps = 1e-4
+    for _ in range(iterations):
+        jac = np.zeros((r.size, 5))
+        for i in range(5):
+            dq = out.copy()
+            dq[arm.start + i] += eps
+            jac[:, i] = (resid(dq) - r) / eps
+        step = -np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(5), jac.T @ r)
+        out[arm] = np.clip(out[arm] + np.clip(step, -0.3, 0.3), lower, upper)
+        r = resid(out)
+        cost = float(r @ r)
+        if cost < best_cost:
+            best, best_cost = out.copy(), cost
+        if cost < tol:
+            break
+    return best, best_cost

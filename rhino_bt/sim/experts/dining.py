@@ -138,10 +138,7 @@ class GetPlateFromHuman(ScriptedExpert):
 
     def offered(self) -> bool:
         """A human hand holds the plate up, still (the handing gesture has brought it)."""
-        name = "plate"
-        lifted = self.obj(name)[2] > self.world.objects[name].base_z + 0.08
-        still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof(name)][:3])) < 0.02
-        return bool((self.world.holder_of(name) or "").startswith("human") and lifted and still)
+        return self.offered_by_human("plate")
 
     def plan(self) -> Iterator[Phase]:
         q = self.look(self.hand(self.q(), "left", HAND_OPEN), self.obj("plate"))

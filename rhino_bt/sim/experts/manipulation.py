@@ -16,7 +16,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert
+from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert, solve_arm
 
 _UP = np.array([0.0, 0.0, 1.0])
 _UPRIGHT_OK = 2e-5
@@ -239,25 +239,7 @@ class StampPaper(ScriptedExpert):
             return np.concatenate([p - point, w * z[:2]])
 
         w = self.tilt_weight if tilt is None else tilt
-        out = q.copy()
-        r = resid(out)
-        best, best_cost = out.copy(), float(r @ r)
-        eps = 1e-4
-        for _ in range(iterations):
-            jac = np.zeros((5, 5))
-            for i in range(5):
-                dq = out.copy()
-                dq[sl.start + i] += eps
-                jac[:, i] = (resid(dq) - r) / eps
-            step = -np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(5), jac.T @ r)
-            out[sl] = np.clip(out[sl] + np.clip(step, -0.3, 0.3), lower, upper)
-            r = resid(out)
-            cost = float(r @ r)
-            if cost < best_cost:
-                best, best_cost = out.copy(), cost
-            if cost < 1e-6:
-                break
-        return best, best_cost
+        return solve_arm(resid, q, sl, lower, upper, iterations, tol=1e-6)
 
     def reach_upright(
         self, q: np.ndarray, rel: np.ndarray, point: np.ndarray, iterations: int = 60, *, seeds: bool = True,

@@ -27,7 +27,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert
+from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert, solve_arm
 from rhino_bt.sim.experts.dining import carry_reach
 from rhino_bt.sim.success import RACK_TOP_Z
 
@@ -79,25 +79,7 @@ def reach_point(
         return np.concatenate([p - point, weight * (t[:3, :3] @ axis - direction)])
 
     def solve(q0: np.ndarray) -> tuple[np.ndarray, float]:
-        out = q0.copy()
-        r = resid(out)
-        best, best_cost = out.copy(), float(r @ r)
-        eps = 1e-4
-        for _ in range(iterations):
-            jac = np.zeros((r.size, 5))
-            for i in range(5):
-                dq = out.copy()
-                dq[sl.start + i] += eps
-                jac[:, i] = (resid(dq) - r) / eps
-            step = -np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(5), jac.T @ r)
-            out[sl] = np.clip(out[sl] + np.clip(step, -0.3, 0.3), lower, upper)
-            r = resid(out)
-            cost = float(r @ r)
-            if cost < best_cost:
-                best, best_cost = out.copy(), cost
-            if cost < 1e-7:
-                break
-        return best, best_cost
+        return solve_arm(resid, q0, sl, lower, upper, iterations, tol=1e-7)
 
     best, cost = solve(q)
     if cost <= _FIT_OK:
@@ -180,9 +162,7 @@ class SettleCap(_CapExpert):
 
     def offered(self) -> bool:
         """A human hand holds the cap up, still."""
-        lifted = self.obj("cap")[2] > self.world.objects["cap"].base_z + 0.08
-        still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof("cap")][:3])) < 0.02
-        return bool((self.world.holder_of("cap") or "").startswith("human") and lifted and still)
+        return self.offered_by_human("cap")
 
     def plan(self) -> Iterator[Phase]:
         q = self.look(self.hand(self.q(), "right", HAND_OPEN), self.obj("cap"))
