@@ -44,7 +44,7 @@ from rhino_bt.nodes.safety import KeyPoints, SafetyGuard, SafetyReport, SafetySu
 from rhino_bt.nodes.skill import SkillLeaf
 from rhino_bt.nodes.switch import IntentionSwitch
 from rhino_bt.occupancy import OccupancyGraph
-from rhino_bt.policies.base import Policy, PolicyFactory
+from rhino_bt.policies.base import LoadsCheckpoints, Policy, PolicyFactory, verify_checkpoints
 from rhino_bt.scenario import HANDS, IDLE, Condition, OnInterrupt, Scenario, Skill, SuccessSpec
 
 RETURN_SUCCESS = SuccessSpec(threshold=0.999, warmup_s=0.0)
@@ -213,6 +213,12 @@ def compile_tree(
 
     Returns:
         The compiled tree.
+
+    Raises:
+        ScenarioError: when ``policies`` loads checkpoints (:class:`LoadsCheckpoints`) and one
+            of them is missing or corrupt, naming the scenario's ``checkpoint:`` line.
     """
+    if isinstance(policies, LoadsCheckpoints):
+        verify_checkpoints(scenario, policies.checkpoint_types)
     namespace = blackboard.new_namespace(scenario.id)
     return _Builder(scenario, policies, namespace).build(key_points)

@@ -2,13 +2,22 @@
 
 One tick (``period_s``, 1/30 s) of this backend:
 
-- ``read(t)``: the robot's measured joints from the simulator, its 14 safety key points from
-  forward kinematics (pinocchio, on the measured joints: the same computation the real robot
-  gets), and what perception would report of the human (``LeaderHuman.observe``): hand
-  points and features in the robot's base frame, or None while the script says perception is
-  lost.
+- ``read(t)``: the robot's measured joints from the simulator, when a kinematics model is
+  given its 14 safety key points from forward kinematics (pinocchio, on the measured joints),
+  and what perception would report of the human (``LeaderHuman.observe``): hand points and
+  features in the robot's base frame, or None while the script says perception is lost.
 - ``write(command)``: the joint targets go to the position actuators; the physics then runs
   ``substeps`` steps of the world's timestep, and the human is posed for the next tick.
+
+**Divergence.** When the physics blows up (a state that is not finite, or MuJoCo's own
+"bad qpos / qvel / qacc" warnings, after which MuJoCo silently resets the world), ``write``
+raises :class:`SimulationDiverged`: the run stops with a message that says when and what, and
+``rhino-bt`` exits with status 3 without a traceback. Nothing later in a diverged world could
+be trusted, so there is no attempt to go on.
+
+The key points in the observation are optional (``kinematics`` None leaves them out):
+``run_sim`` gives the tree's safety supervisor the kinematics, which computes them from the
+measured joints itself; callers that read them from the observation pass a kinematics model.
 
 The backend knows MuJoCo and the world, nothing of trees.
 """
@@ -18,11 +27,26 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Protocol
 
+import mujoco
 import numpy as np
 
 from rhino_bt.backends.base import Command, HumanObservation, Observation, RobotState
+from rhino_bt.errors import RhinoError
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.sim.world import World
+
+_DIVERGENCE_WARNINGS = (
+    (mujoco.mjtWarning.mjWARN_BADQPOS, "bad qpos"),
+    (mujoco.mjtWarning.mjWARN_BADQVEL, "bad qvel"),
+    (mujoco.mjtWarning.mjWARN_BADQACC, "bad qacc"),
+)
+"""MuJoCo's warnings that it found a non-finite or huge state (and reset the world)."""
+
+
+class SimulationDiverged(RhinoError):
+    """The MuJoCo simulation's state stopped being finite: the run cannot go on."""
+
+    exit_code = 3
 
 
 class KeyPointModel(Protocol):
@@ -51,7 +75,8 @@ class MujocoSimBackend:
     Args:
         world: the built world.
         profile: the robot profile (joint order of commands and readings).
-        kinematics: forward kinematics for the safety key points.
+        kinematics: forward kinematics for the key points in the observation, or None to
+            leave them out (the safety supervisor computes its own).
         human: the leader human, or None for an empty scene.
         period_s: the tick period.
     """
@@ -60,7 +85,7 @@ class MujocoSimBackend:
         self,
         world: World,
         profile: RobotProfile,
-        kinematics: KeyPointModel,
+        kinematics: KeyPointModel | None,
         human: SimulatedHuman | None,
         period_s: float,
     ) -> None:
@@ -72,30 +97,56 @@ class MujocoSimBackend:
         timestep = float(world.model.opt.timestep)
         self.substeps = max(1, round(period_s / timestep))
         self._t = 0.0
+        self._warnings = self._divergence_count()
         if human is not None:
             human.step(0.0)
 
     def read(self, t: float) -> Observation:
         """The measured robot, its key points, and the human observation at ``t``."""
         q = self.world.robot_q()
-        robot = RobotState(q, self.world.robot_dq(), self.kinematics.key_points(q))
+        key_points = self.kinematics.key_points(q) if self.kinematics is not None else None
+        robot = RobotState(q, self.world.robot_dq(), key_points)
         human = self.human.observe(t) if self.human is not None else None
         return Observation(t, robot, human)
 
     def write(self, command: Command) -> None:
-        """Set the position targets and advance the physics by one tick."""
+        """Set the position targets and advance the physics by one tick.
+
+        Raises:
+            SimulationDiverged: when the physics state stopped being finite.
+        """
         q = np.asarray(command.q, dtype=float)
         if not np.all(np.isfinite(q)):
             q = self.world.robot_q()  # never send NaN to the actuators: hold instead
         self.world.set_ctrl(self.profile.clamp(q))
         for _ in range(self.substeps):
             self.world.step()
+        self._check_divergence(command)
         self._t += self.period_s
         if self.human is not None:
             self.human.step(self._t)
 
     def close(self) -> None:
         """Nothing to release (the world is garbage-collected)."""
+
+    def _divergence_count(self) -> int:
+        warning = self.world.data.warning
+        return sum(int(warning[w].number) for w, _ in _DIVERGENCE_WARNINGS)
+
+    def _check_divergence(self, command: Command) -> None:
+        data = self.world.data
+        count = self._divergence_count()
+        finite = bool(np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
+        if finite and count == self._warnings:
+            return
+        what = [name for w, name in _DIVERGENCE_WARNINGS if int(data.warning[w].number) > 0]
+        if not finite:
+            what.insert(0, "non-finite state")
+        raise SimulationDiverged(
+            f"the simulation diverged at t {self._t + self.period_s:.2f} s ({', '.join(what)}) while "
+            f"commanding '{command.source or '?'}'; the run stopped. Rerun with another --layout or "
+            "--person to see whether it is this scene; if it repeats, report the script and the seeds"
+        )
 
 
 def objects_in(world: World, names: Sequence[str]) -> list[str]:

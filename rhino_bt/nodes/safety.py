@@ -2,11 +2,17 @@
 
 SafetySupervisor (every tick, before anything else):
 
-- Minimum distance between the robot's safety key points (14: seven per arm) and the human's
-  hand points (10: wrist and four fingers per hand), and the pair that attains it.
+- The robot's 14 safety key points (seven per arm, DESIGN §6) from forward kinematics of the
+  *measured* joints (the ``key_points`` callable, e.g. pinocchio's
+  :class:`~rhino_bt.robots.kinematics.H1Kinematics`; without one, the points the backend
+  reports), and the human's 10 hand points (wrist and four fingertips per hand,
+  :data:`HUMAN_POINT_NAMES`) from the observation.
+- Minimum distance between the two sets, and the pair that attains it.
 - Unsafe when that distance is below ``threshold_m``, or when there has been no human
   observation for ``perception_timeout_frames`` ticks (fail safe: what cannot be seen may be
-  close). While perception is lost for fewer ticks, the last decision stands.
+  close). While perception is lost for fewer ticks, the last decision stands. Hand points that
+  are not finite count as no observation; robot key points that are not finite (a broken
+  joint reading) are unsafe at once.
 - Hysteresis: once unsafe, safe again only after ``resume_frames`` consecutive ticks with an
   observation and a distance of at least ``threshold_m + resume_margin_m``.
 - Status: SUCCESS when safe, FAILURE when unsafe. Writes ``safety`` (a :class:`SafetyReport`).
@@ -38,6 +44,13 @@ from rhino_bt.scenario import SafetyParams
 KeyPoints = Callable[[np.ndarray], np.ndarray]
 """Joint positions -> robot safety key points (N x 3), e.g. forward kinematics."""
 
+HAND_POINT_KINDS: tuple[str, ...] = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
+"""The five points per hand, in the order of ``HumanObservation.hand_points`` (the simulated
+perception's ``HAND_POINTS``; a test keeps the two equal)."""
+
+HUMAN_POINT_NAMES: tuple[str, ...] = tuple(f"{side}_{kind}" for side in ("left", "right") for kind in HAND_POINT_KINDS)
+"""The ten human hand points by name, left hand first (the tick log's ``nearest_pair``)."""
+
 
 @dataclass(frozen=True)
 class SafetyReport:
@@ -57,7 +70,15 @@ class SafetyReport:
 
 
 def nearest_pair(robot: np.ndarray, human: np.ndarray) -> tuple[float, tuple[int, int]]:
-    """The minimum distance between two point sets and the indices that attain it."""
+    """The minimum distance between two point sets and the indices that attain it.
+
+    Args:
+        robot: the robot's key points (N x 3).
+        human: the human's hand points (M x 3).
+
+    Returns:
+        (distance in m, (robot index, human index)).
+    """
     diff = robot[:, None, :] - human[None, :, :]
     d2 = np.einsum("ijk,ijk->ij", diff, diff)
     flat = int(np.argmin(d2))
@@ -66,7 +87,15 @@ def nearest_pair(robot: np.ndarray, human: np.ndarray) -> tuple[float, tuple[int
 
 
 def robot_points(observation: Observation, key_points: KeyPoints | None) -> np.ndarray:
-    """The robot's key points: from the kinematics when given, else as the backend reports.
+    """The robot's key points: from the kinematics of the measured joints when given, else as
+    the backend reports.
+
+    Args:
+        observation: this tick's reading.
+        key_points: the kinematics, or None.
+
+    Returns:
+        The key points (N x 3, robot base frame).
 
     Raises:
         RuntimeError: when neither is available (a wiring bug, not user input).
@@ -104,7 +133,10 @@ class SafetyMonitor:
         p = self.params
         distance: float | None = None
         pair: tuple[int, int] | None = None
-        if hand_points is None or robot_points is None:
+        if robot_points is not None and not np.isfinite(robot_points).all():
+            self.unsafe, self._clear = True, 0  # no trustworthy pose: fail safe at once
+            return SafetyReport(True, None, None, self._missing)
+        if hand_points is None or robot_points is None or not np.isfinite(hand_points).all():
             self._missing += 1
             self._clear = 0
             if self._missing >= p.perception_timeout_frames:

@@ -10,7 +10,11 @@
 - A motion mirrors the human's gesture: it ends (SUCCESS, result ``ended``) once another
   intention, idle included, has been the candidate for ``stable_frames`` ticks (rule 8).
 - Idle holds the pose that fits what the hands hold and never ends (rule 9).
-- A policy fault (:class:`~rhino_bt.policies.base.PolicyFailure`) fails the skill (``failed``).
+- A policy fault fails the skill (``failed``, occupancy unchanged) and the command of that
+  tick is a hold of the measured pose; the run goes on (idle, or the next request). A fault is
+  a :class:`~rhino_bt.policies.base.PolicyFailure`, any other exception the policy raises
+  (logged with its traceback), or an answer that cannot be sent: targets that are not finite
+  (NaN, inf) or not one per joint, or a progress that is not finite.
 - Stopped from above while running (another branch took over): the run ends ``interrupted``
   (manipulation) or ``ended`` (motion, idle).
 
@@ -19,6 +23,10 @@ Ports (blackboard keys): reads ``planner``, ``observation``, ``intent``; writes 
 
 from __future__ import annotations
 
+import logging
+import math
+
+import numpy as np
 from py_trees.common import Status
 
 from rhino_bt.backends.base import Command
@@ -26,8 +34,30 @@ from rhino_bt.nodes import blackboard
 from rhino_bt.nodes.base import RhinoBehaviour
 from rhino_bt.nodes.planner import PlannerState, Role, SkillRun
 from rhino_bt.occupancy import State
-from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput
+from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput
 from rhino_bt.scenario import Skill, SkillResult, SuccessSpec
+
+log = logging.getLogger(__name__)
+
+
+def output_fault(out: PolicyOutput, n_joints: int) -> str | None:
+    """Why a policy's answer cannot be sent, or None when it can.
+
+    Args:
+        out: the policy's answer.
+        n_joints: the length of the robot's joint vector.
+
+    Returns:
+        A short reason (``targets not finite``), or None.
+    """
+    q = np.asarray(out.q)
+    if q.shape != (n_joints,):
+        return f"targets of shape {q.shape}, expected ({n_joints},)"
+    if not np.all(np.isfinite(q)):
+        return "targets not finite (NaN or inf)"
+    if out.progress is not None and not math.isfinite(out.progress):
+        return "progress not finite"
+    return None
 
 
 class SkillLeaf(RhinoBehaviour):
@@ -96,13 +126,25 @@ class SkillLeaf(RhinoBehaviour):
         observation = self.bb.observation.get()
         try:
             out = self.policy.step(PolicyInput(observation, run.elapsed_s, planner.occupancy.as_dict()))
-        except PolicyFailure as fault:
-            self.feedback_message = str(fault)
-            self.bb.command.set(Command(observation.robot.q.copy(), hold=True, source=self.skill.name))
-            return self._end(planner, SkillResult.FAILED)
+        except PolicyFailure as failure:
+            return self._fail(planner, str(failure))
+        except Exception as error:  # a learned policy's bug must not take the robot down
+            log.exception("policy of %s raised", self.skill.name)
+            return self._fail(planner, f"the policy raised {type(error).__name__}: {error}")
+        bad = output_fault(out, observation.robot.q.shape[0])
+        if bad is not None:
+            return self._fail(planner, bad)
         self.bb.command.set(Command(out.q, source=self.skill.name))
         result = planner.outcome(self.skill, self.success, run, out.progress, self.bb.intent.get())
         return Status.RUNNING if result is None else self._end(planner, result)
+
+    def _fail(self, planner: PlannerState, why: str) -> Status:
+        """A policy fault: hold the measured pose this tick, end the run ``failed``."""
+        observation = self.bb.observation.get()
+        self.feedback_message = why
+        log.warning("skill %s failed at t %.2f s: %s", self.skill.name, planner.t, why)
+        self.bb.command.set(Command(observation.robot.q.copy(), hold=True, source=self.skill.name))
+        return self._end(planner, SkillResult.FAILED)
 
     def _end(self, planner: PlannerState, result: SkillResult) -> Status:
         assert self.run is not None

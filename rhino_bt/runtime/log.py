@@ -12,8 +12,16 @@ Fields of every line:
 - ``skill``, ``skill_status``: the running skill and its status (``RUNNING`` ...), or null.
 - ``plan``: the skills still to run for the owner.
 - ``occupancy``: what each hand holds; ``state``: the world-state values.
-- ``unsafe``, ``min_dist_m``, ``nearest_pair``, ``paused``: the safety supervisor's verdict.
-- ``command``: what produced the command (a skill, ``idle`` or ``safety``), ``hold``.
+- ``unsafe``, ``min_dist_m``, ``nearest_pair``, ``paused``: the safety supervisor's verdict:
+  whether the task tree is paused, the minimum robot-human distance (m; null without a human
+  observation) and the pair that attains it, ``[robot key point, human hand point]`` by name
+  (``right_kp_wrist``, ``left_index_tip``).
+- ``command``: what produced the command written (a skill, ``idle``, ``safety``, ``hold`` when
+  no node wrote one, ``overrun`` while the loop holds for overruns), ``hold``: whether it is a
+  hold of the measured pose.
+- ``filter``: what the command filter did: ``passed``, ``limited`` (range, speed,
+  acceleration or ramp) or ``rejected`` (non-finite targets replaced by a hold).
+- ``overrun``: whether this tick's work ended after the next tick's deadline.
 """
 
 from __future__ import annotations

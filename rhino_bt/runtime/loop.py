@@ -1,36 +1,55 @@
-"""The tick loop: read, debounce, tick, write, log, on deadlines at ``rate_hz`` (DESIGN §2).
+"""The tick loop: read, debounce, tick, filter, write, log, on deadlines at ``rate_hz`` (DESIGN §2).
 
 One tick:
 
 1. ``backend.read(t)``: the robot's joints and the human observation.
 2. The intention source gives class probabilities; the debouncer gives the candidate.
 3. ``tree.tick()``: safety first, then the task tree (acceptance, the owner's branch, its skill).
-4. ``backend.write(command)``: the tree's command, or a hold of the measured pose when no node
+4. The command filter (:mod:`rhino_bt.runtime.command_filter`): joint ranges, speed and
+   acceleration limits, the start-up ramp, non-finite targets rejected; holds pass unchanged.
+5. ``backend.write(command)``: the filtered command; a hold of the measured pose when no node
    wrote one.
-5. A tick-log line.
+6. A tick-log line.
 
 The loop never sleeps a fixed period: it waits for tick ``k``'s deadline ``k / rate_hz``. A tick
-whose work ends after the next deadline is an *overrun*; the loop counts it and re-anchors its
-deadlines rather than firing a burst of late ticks.
+whose work ends after the next deadline is an *overrun*; the loop counts it, logs it and
+re-anchors its deadlines rather than firing a burst of late ticks. After ``max_overruns``
+overruns in a row the loop holds: the tree is not ticked (nothing advances, as in a safety
+pause) and the command is the measured pose at the onset of the hold, until a tick makes its
+deadline again.
+
+On a tick where a skill fails (a policy fault: an exception, NaN targets), the command is a hold
+of the measured pose, whatever else the tree wrote on that tick; the run goes on (idle, or the
+next request), and the filter starts that from the measured pose at its ramp's speed. Each
+fault is a line in the summary's ``faults`` and a logging warning.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
+
+import numpy as np
 
 from rhino_bt.backends.base import Backend, Command, Observation
 from rhino_bt.intent.debouncer import Debouncer, IntentReading
 from rhino_bt.intent.source import IntentionSource
 from rhino_bt.nodes.blackboard import TickClock
 from rhino_bt.nodes.planner import PlannerState
-from rhino_bt.nodes.safety import SafetyReport
+from rhino_bt.nodes.safety import HUMAN_POINT_NAMES, SafetyReport
 from rhino_bt.runtime.clock import Clock
+from rhino_bt.runtime.command_filter import CommandFilter, FilterAction
 from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.summary import RunSummary
-from rhino_bt.scenario import Scenario
+from rhino_bt.scenario import Scenario, SkillResult
+
+log = logging.getLogger(__name__)
+
+MAX_CONSECUTIVE_OVERRUNS = 3
+"""Overruns in a row after which the loop holds the robot (the default of ``max_overruns``)."""
 
 
 class Tickable(Protocol):
@@ -65,6 +84,9 @@ class TickLoop:
         clock: the wall clock or the simulated clock.
         log: where tick records go, or None.
         on_tick: called after each tick with the record (progress bars, videos).
+        command_filter: the filter between the tree and the backend; one built from the
+            backend's profile when None.
+        max_overruns: overruns in a row after which the loop holds.
     """
 
     tree: Tickable
@@ -73,6 +95,10 @@ class TickLoop:
     clock: Clock
     log: TickLog | None = None
     on_tick: Callable[[dict[str, object]], None] | None = None
+    command_filter: CommandFilter | None = None
+    max_overruns: int = MAX_CONSECUTIVE_OVERRUNS
+    faults: list[str] = field(default_factory=list, init=False)
+    """What went wrong during the run, one line each (also in the summary)."""
 
     def run(self, seconds: float) -> RunSummary:
         """Tick for ``seconds`` (inclusive of tick 0) and summarise.
@@ -87,10 +113,15 @@ class TickLoop:
         period = 1.0 / scenario.rate_hz
         debouncer = Debouncer(self.source.classes, scenario.planner.window)
         ticks = round(seconds * scenario.rate_hz) + 1
+        if self.command_filter is None:
+            self.command_filter = CommandFilter(self.backend.profile, period)
+        command_filter = self.command_filter
+        self.faults = []
         tick_ms: list[float] = []
-        overruns = paused = 0
+        overruns = paused = streak = 0
         anchor, anchor_tick = 0.0, 0
         last: Command | None = None
+        overrun_hold: np.ndarray | None = None
         previous_t = 0.0
         for k in range(ticks):
             deadline = anchor + (k - anchor_tick) * period
@@ -99,21 +130,44 @@ class TickLoop:
             work_start = time.perf_counter()
             observation = self.backend.read(t)
             reading = debouncer.update(self.source.probabilities(t))
-            command = self.tree.tick(TickClock(k, t, t - previous_t if k else 0.0), observation, reading)
-            if command is None:
-                command = last or Command(observation.robot.q.copy(), hold=True, source="hold")
-            self.backend.write(command)
-            last = command
+            if streak >= self.max_overruns:
+                # too late too often: hold the onset pose, and tick nothing (the tree's work
+                # may be what is late)
+                if overrun_hold is None:
+                    overrun_hold = observation.robot.q.copy()
+                    self._fault(k, t, f"{streak} tick overruns in a row: holding until a tick is on time")
+                command = Command(overrun_hold, hold=True, source="overrun")
+            else:
+                overrun_hold = None
+                runs_before = len(self.tree.planner.runs)
+                tree_command = self.tree.tick(TickClock(k, t, t - previous_t if k else 0.0), observation, reading)
+                command = tree_command or last or Command(observation.robot.q.copy(), hold=True, source="hold")
+                last = command
+                failed = self._failures(k, t, runs_before)
+                if failed:
+                    # a policy fault: the robot holds on this tick whatever took over in the tree;
+                    # the filter restarts the next command from the measured pose, ramped
+                    command = Command(observation.robot.q.copy(), hold=True, source=failed)
+            written = command_filter.apply(command, observation.robot.q, t)
+            if command_filter.action is FilterAction.REJECTED:
+                self._fault(k, t, f"command from {command.source or '?'} not finite: rejected, holding")
+            self.backend.write(written)
             work_ms = (time.perf_counter() - work_start) * 1000.0
             tick_ms.append(work_ms)
             previous_t = t
             if self.tree.paused:
                 paused += 1
-            if self.clock.now() > deadline + period:
+            overrun = self.clock.now() > deadline + period
+            if overrun:
                 overruns += 1
+                streak += 1
                 anchor, anchor_tick = self.clock.now(), k + 1
+            else:
+                streak = 0
             if self.log is not None or self.on_tick is not None:
-                record = self.record(k, t, work_ms, reading.candidate, reading.count, command)
+                record = self.record(k, t, work_ms, reading.candidate, reading.count, written)
+                record["filter"] = command_filter.action.value
+                record["overrun"] = overrun
                 if self.log is not None:
                     self.log.write(record)
                 if self.on_tick is not None:
@@ -129,7 +183,41 @@ class TickLoop:
             tick_ms=tick_ms,
             overruns=overruns,
             paused_ticks=paused,
+            rejected_commands=command_filter.rejections,
+            faults=list(self.faults),
         )
+
+    def _fault(self, k: int, t: float, what: str) -> None:
+        line = f"tick {k} (t {t:.2f} s): {what}"
+        self.faults.append(line)
+        log.warning("%s", line)
+
+    def _failures(self, k: int, t: float, runs_before: int) -> str | None:
+        """The skill whose run failed on this tick (a policy fault), with a fault line, or None."""
+        failed = None
+        for run in self.tree.planner.runs[max(0, runs_before - 1):]:
+            if run.result is SkillResult.FAILED and run.end_tick == k:
+                failed = run.skill
+                self._fault(k, t, f"skill {run.skill} failed (policy fault): the robot holds, the run goes on")
+        return failed
+
+    def pair_names(self, pair: tuple[int, int] | None) -> list[str] | None:
+        """The nearest pair as names: [robot key point, human hand point], or None.
+
+        Args:
+            pair: (robot key point index, human point index) from the safety report.
+
+        Returns:
+            The names (an index stands in for a name the profile lacks).
+        """
+        if pair is None:
+            return None
+        robot = self.backend.profile.key_point_names
+        i, j = pair
+        return [
+            robot[i] if i < len(robot) else f"robot_{i}",
+            HUMAN_POINT_NAMES[j] if j < len(HUMAN_POINT_NAMES) else f"human_{j}",
+        ]
 
     def record(
         self, k: int, t: float, work_ms: float, candidate: str, count: int, command: Command
@@ -157,7 +245,7 @@ class TickLoop:
             "state": {v: state[v] for v in scenario.state},
             "unsafe": safety.unsafe,
             "min_dist_m": None if safety.min_dist_m is None else round(safety.min_dist_m, 4),
-            "nearest_pair": list(safety.pair) if safety.pair else None,
+            "nearest_pair": self.pair_names(safety.pair),
             "paused": self.tree.paused,
             "command": command.source,
             "hold": command.hold,

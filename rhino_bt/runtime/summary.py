@@ -1,7 +1,8 @@
 """The end-of-run summary and the ``--check`` of a script's ``expect`` block.
 
 The summary says what happened: each skill run with its start, end and result; the refused
-intentions; the final occupancy and world state; the tick-time percentiles and the overruns.
+intentions; the final occupancy and world state; the tick-time percentiles and the overruns;
+the commands the filter rejected and every fault, one line each.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ class RunSummary:
         tick_ms: each tick's work time (wall clock), for the percentiles.
         overruns: ticks that missed their deadline.
         paused_ticks: ticks the safety guard paused the task tree.
+        rejected_commands: commands the command filter rejected (non-finite targets).
+        faults: what went wrong (a policy fault, rejected commands, overrun holds), one line each.
     """
 
     scenario: str
@@ -40,6 +43,8 @@ class RunSummary:
     tick_ms: Sequence[float] = field(default_factory=list)
     overruns: int = 0
     paused_ticks: int = 0
+    rejected_commands: int = 0
+    faults: Sequence[str] = field(default_factory=list)
 
     @property
     def skills_started(self) -> list[str]:
@@ -102,6 +107,8 @@ class RunSummary:
             },
             "overruns": self.overruns,
             "paused_ticks": self.paused_ticks,
+            "rejected_commands": self.rejected_commands,
+            "faults": list(self.faults),
         }
 
     def format(self) -> str:
@@ -123,4 +130,7 @@ class RunSummary:
             f"max {max(self.tick_ms, default=0.0):.3f} ms; overruns {self.overruns}; "
             f"paused {self.paused_ticks} ticks"
         )
+        if self.faults:
+            lines.append("  faults:")
+            lines.extend(f"    {fault}" for fault in self.faults)
         return "\n".join(lines)

@@ -16,9 +16,26 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, TextIO
 
+from rhino_bt.errors import RhinoError, did_you_mean
 from rhino_bt.scenario import Scenario, SkillKind
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
+"""The project's scenarios (``scenarios/NAME.yaml``)."""
+
+
+def scenario_path(name: str | Path) -> Path:
+    """The scenario file a command means: ``name`` itself when it is a YAML path, else ``scenarios/NAME.yaml``.
+
+    Args:
+        name: a scenario id (``dining``) or a path to a scenario file.
+
+    Returns:
+        The path (not checked for existence: loading it reports a missing file).
+    """
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    return SCENARIO_DIR / f"{name}.yaml"
 
 
 class EpisodeOutcome(Protocol):
@@ -161,6 +178,7 @@ def eval_experts_command(
     episode: EpisodeFn | None = None,
     out: TextIO | None = None,
     err: TextIO | None = None,
+    skills: Sequence[str] | None = None,
 ) -> int:
     """``rhino-bt eval experts``: run, print the table, save the JSON; returns 0.
 
@@ -169,19 +187,26 @@ def eval_experts_command(
         layouts: how many layout seeds.
         people: how many person seeds.
         ood: out-of-distribution scenes.
-        json_path: where to save (default :func:`default_json_path`).
+        json_path: where to save (default :func:`default_json_path`; with ``skills``, their names
+            appended to its stem).
         episode: the episode function (default: the experts' ``run_episode``).
         out: where the table goes (stdout).
         err: where the progress bar goes (stderr).
+        skills: only these manipulation skills (default: all of the scenario's).
+
+    Raises:
+        RhinoError: when ``skills`` names a skill that is not a manipulation skill of the scenario.
     """
     from rhino_bt.dsl import load_scenario
 
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
-    path = Path(scenario_name)
-    if path.suffix not in (".yaml", ".yml"):
-        path = SCENARIO_DIR / f"{scenario_name}.yaml"
+    path = scenario_path(scenario_name)
     scenario = load_scenario(str(path))
+    known = manipulation_skills(scenario)
+    for name in skills or ():
+        if name not in known:
+            raise RhinoError(f"{path}: --skill {name!r} is not a manipulation skill here; {did_you_mean(name, known)}")
     fn = episode if episode is not None else _real_episode()
     rows = evaluate(
         scenario,
@@ -189,11 +214,14 @@ def eval_experts_command(
         layouts=layouts,
         people=people,
         ood=ood,
+        skills=list(skills) if skills else None,
         progress=lambda d, t, label: progress_bar(d, t, label, err),
     )
     title = f"{scenario.id}{' (O.O.D.)' if ood else ''}: {layouts} layouts x {people} people"
     print(format_table(rows, title), file=out)
     target = Path(json_path) if json_path is not None else default_json_path(scenario.id, ood)
+    if json_path is None and skills:  # a partial table never overwrites the full one
+        target = target.with_name(f"{target.stem}_{'_'.join(skills)}.json")
     target.parent.mkdir(parents=True, exist_ok=True)
     payload = {
         "scenario": scenario.id,
