@@ -11,9 +11,13 @@ Figures:
 - their ratio (tree / state machine) at p50 and p99, from those lowest figures;
 - whether the two runs did the same thing: every skill run, refusal, final state, paused
   tick and every tick's command. A difference is printed and the exit status is 1.
+- the safety supervisor's own cost per tick: pinocchio forward kinematics of both arms (the 14
+  key points) and the 14 x 10 robot-hand distances with the hysteresis decision
+  (:class:`~rhino_bt.nodes.safety.SafetyMonitor`), on random poses, p50 and p99 (µs), the
+  lowest over the repeats.
 
 Targets (printed with PASS/MISS; a MISS does not change the exit status): tree tick p99
-≤ 300 µs, ratio ≤ 3, compile ≤ 100 ms.
+≤ 300 µs, ratio ≤ 3, compile ≤ 100 ms, supervisor p99 ≤ 50 µs.
 """
 
 from __future__ import annotations
@@ -36,17 +40,20 @@ from rhino_bt.compile import compile_tree
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.nodes.blackboard import TickClock
 from rhino_bt.nodes.planner import PlannerState, SkillRun
-from rhino_bt.nodes.safety import SafetyReport
+from rhino_bt.nodes.safety import SafetyMonitor, SafetyReport
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.loop import Tickable
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
-from rhino_bt.scenario import Scenario, Script
+from rhino_bt.scenario import SafetyParams, Scenario, Script
 
 TARGET_TREE_P99_US = 300.0
 TARGET_RATIO = 3.0
 TARGET_COMPILE_MS = 100.0
+TARGET_SUPERVISOR_US = 50.0
+SUPERVISOR_SAMPLES = 2000
+"""Supervisor decisions timed per repeat."""
 COMPILE_SAMPLES = 5
 """Compiles timed per repeat; the figure is the median of all of them."""
 
@@ -197,6 +204,8 @@ class BenchFigures:
     identical: bool
     difference: str | None = None
     per_repeat: list[dict[str, float]] = field(default_factory=list)
+    supervisor_p50_us: float = 0.0
+    supervisor_p99_us: float = 0.0
 
     @property
     def ratio_p50(self) -> float:
@@ -220,6 +229,12 @@ class BenchFigures:
             "tree_tick_us": {"p50": round(self.tree_p50_us, 2), "p99": round(self.tree_p99_us, 2)},
             "machine_tick_us": {"p50": round(self.machine_p50_us, 2), "p99": round(self.machine_p99_us, 2)},
             "ratio": {"p50": round(self.ratio_p50, 3), "p99": round(self.ratio_p99, 3)},
+            "supervisor_us": {
+                "p50": round(self.supervisor_p50_us, 2),
+                "p99": round(self.supervisor_p99_us, 2),
+                "target_p99": TARGET_SUPERVISOR_US,
+                "pass": self.supervisor_p99_us <= TARGET_SUPERVISOR_US,
+            },
             "targets": {
                 "tree_tick_p99_us": TARGET_TREE_P99_US,
                 "ratio": TARGET_RATIO,
@@ -256,6 +271,36 @@ def compile_samples_ms(scenario_path: str | Path, n: int) -> list[float]:
     return samples
 
 
+def supervisor_samples_ns(n: int, seed: int = 0) -> list[int]:
+    """Time ``n`` safety-supervisor decisions: FK of the 14 key points and all distances.
+
+    Each sample is one :meth:`H1Kinematics.key_points` of a random pose within the joint
+    ranges and one :meth:`SafetyMonitor.update` against 10 random hand points 0.2-0.8 m in front
+    of the robot: what the SafetySupervisor does every tick with a human in view.
+
+    Args:
+        n: how many decisions.
+        seed: the random poses' seed.
+
+    Returns:
+        One duration per decision (ns).
+    """
+    from rhino_bt.robots.kinematics import H1Kinematics
+
+    profile = PROFILES["h1"]
+    kinematics = H1Kinematics()
+    monitor = SafetyMonitor(SafetyParams())
+    rng = np.random.default_rng(seed)
+    poses = rng.uniform(profile.lower, profile.upper, size=(n, profile.n_joints))
+    hands = rng.uniform([0.2, -0.4, -0.3], [0.8, 0.4, 0.4], size=(n, 10, 3))
+    samples: list[int] = []
+    for q, h in zip(poses, hands, strict=True):
+        start = time.perf_counter_ns()
+        monitor.update(kinematics.key_points(q), h)
+        samples.append(time.perf_counter_ns() - start)
+    return samples
+
+
 def measure(script_path: str | Path, repeat: int, *, progress: bool = True) -> BenchFigures:
     """Run the whole bench and return its figures.
 
@@ -274,8 +319,11 @@ def measure(script_path: str | Path, repeat: int, *, progress: bool = True) -> B
     machines: list[Timed] = []
     difference: str | None = None
     rows: list[dict[str, float]] = []
+    supervisor: list[tuple[float, float]] = []
     for i in range(repeat):
         compile_ms.extend(compile_samples_ms(script.scenario.source, COMPILE_SAMPLES))
+        cost = np.asarray(supervisor_samples_ns(SUPERVISOR_SAMPLES, seed=i), dtype=float) / 1000.0
+        supervisor.append((float(np.percentile(cost, 50)), float(np.percentile(cost, 99))))
         tree = timed_run(script, "tree")
         machine = timed_run(script, "machine")
         trees.append(tree)
@@ -309,6 +357,8 @@ def measure(script_path: str | Path, repeat: int, *, progress: bool = True) -> B
         identical=difference is None,
         difference=difference,
         per_repeat=rows,
+        supervisor_p50_us=min(p50 for p50, _ in supervisor),
+        supervisor_p99_us=min(p99 for _, p99 in supervisor),
     )
 
 
@@ -352,6 +402,13 @@ def format_table(f: BenchFigures) -> str:
             f"{f.ratio_p99:.2f}",
             f"<= {TARGET_RATIO:g}",
             _verdict(f.ratio_p99 <= TARGET_RATIO),
+        ),
+        ("safety supervisor (FK + distances) p50", f"{f.supervisor_p50_us:.1f} µs", "", ""),
+        (
+            "safety supervisor (FK + distances) p99",
+            f"{f.supervisor_p99_us:.1f} µs",
+            f"<= {TARGET_SUPERVISOR_US:g} µs",
+            _verdict(f.supervisor_p99_us <= TARGET_SUPERVISOR_US),
         ),
     ]
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
@@ -485,3 +542,139 @@ def bench_sim_command(args: argparse.Namespace) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(speed.as_dict(), indent=2) + "\n", encoding="utf-8")
     return 1 if speed.skills_match is False else 0
+
+
+# ----------------------------------------------------------------------------- --dds
+
+TARGET_DDS_P99_MS = 5.0
+DDS_BENCH_DOMAIN = 61
+"""The DDS domain ``bench --dds`` serves its own bridge on (loopback only), away from 0 and 1."""
+
+
+@dataclass(frozen=True)
+class DdsRoundTrip:
+    """The LowCmd -> LowState round trip through the simulator bridge on loopback.
+
+    Args:
+        samples_ms: one round trip per command sent (ms): from ``write()`` of a ``LowCmd_``
+            until the first ``LowState_`` whose echo field says the bridge applied it.
+        lost: commands no LowState reflected within the timeout.
+    """
+
+    samples_ms: list[float]
+    lost: int
+
+    def percentile_ms(self, q: float) -> float:
+        """The q-th percentile (ms)."""
+        return float(np.percentile(np.asarray(self.samples_ms), q))
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready figures."""
+        return {
+            "samples": len(self.samples_ms),
+            "lost": self.lost,
+            "round_trip_ms": {"p50": round(self.percentile_ms(50), 3), "p99": round(self.percentile_ms(99), 3),
+                              "max": round(max(self.samples_ms), 3)},
+            "target_p99_ms": TARGET_DDS_P99_MS,
+            "pass": self.percentile_ms(99) <= TARGET_DDS_P99_MS,
+        }
+
+
+def measure_dds(samples: int = 500, rate_hz: float = 100.0, timeout_s: float = 0.05) -> DdsRoundTrip:
+    """Start ``rhino-bt sim-bridge`` on loopback, send LowCmds, time until a LowState reflects each.
+
+    Each command holds the arms where they are (the profile's kp/kd) and carries its number in
+    ``reserve``; the bridge echoes the applied command's ``reserve`` in ``LowState_.reserve``
+    (its convention, :mod:`rhino_bt.sim.bridge`).
+
+    Args:
+        samples: how many commands to time.
+        rate_hz: how often one is sent.
+        timeout_s: a command not reflected within this is counted lost.
+
+    Returns:
+        The round trips.
+
+    Raises:
+        RuntimeError: when the bridge sends no LowState.
+    """
+    import subprocess
+
+    from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
+
+    from rhino_bt.backends.h1_dds.crc import lowcmd_crc
+    from rhino_bt.backends.h1_dds.dds import DdsNode, latest
+    from rhino_bt.backends.h1_dds.messages import TOPIC_LOWCMD, TOPIC_LOWSTATE, LowCmd_, LowState_
+    from rhino_bt.robots import h1
+
+    bridge = subprocess.Popen(
+        [sys.executable, "-m", "rhino_bt.cli", "sim-bridge", "--world", "dining", "--domain",
+         str(DDS_BENCH_DOMAIN), "--iface", "lo"],
+        stdout=subprocess.DEVNULL,
+    )
+    try:
+        node = DdsNode(DDS_BENCH_DOMAIN, "lo")
+        reader = node.reader(TOPIC_LOWSTATE, LowState_)
+        writer = node.writer(TOPIC_LOWCMD, LowCmd_)
+        deadline = time.monotonic() + 30.0
+        state = None
+        while state is None and time.monotonic() < deadline and bridge.poll() is None:
+            state = latest(reader)
+            time.sleep(0.01)
+        if state is None:
+            raise RuntimeError("bench --dds: the simulator bridge sent no LowState within 30 s")
+        time.sleep(0.5)  # let discovery settle both ways
+        msg = LowCmd_()
+        for name, slot in h1.DDS_ARM_MOTORS.items():
+            i = h1.JOINT_NAMES.index(name)
+            mc = msg.motor_cmd[slot]
+            mc.mode, mc.q, mc.kp, mc.kd = 0x01, float(state.motor_state[slot].q), float(h1.KP[i]), float(h1.KD[i])
+        # Block on a wait set (woken by each LowState) rather than poll: polling would eat the
+        # CPU the bridge needs, and the bench would time its own load.
+        waitset = WaitSet(node.participant)
+        waitset.attach(ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any))
+        times: list[float] = []
+        lost = 0
+        for k in range(1, samples + 1):
+            msg.reserve = k
+            msg.crc = lowcmd_crc(msg)
+            start = time.perf_counter()
+            writer.write(msg)
+            seen = False
+            while not seen and (left := timeout_s - (time.perf_counter() - start)) > 0:
+                waitset.wait(int(left * 1e9))
+                got = latest(reader)
+                if got is not None and got.reserve == k:
+                    times.append((time.perf_counter() - start) * 1000.0)
+                    seen = True
+            lost += 0 if seen else 1
+            time.sleep(max(0.0, 1.0 / rate_hz - (time.perf_counter() - start)))
+        if not times:
+            raise RuntimeError("bench --dds: no LowState reflected any command")
+        return DdsRoundTrip(times, lost)
+    finally:
+        bridge.terminate()
+        bridge.wait(timeout=10)
+
+
+def bench_dds_command(args: argparse.Namespace) -> int:
+    """``rhino-bt bench --dds``: the LowCmd -> LowState round trip on loopback.
+
+    Args:
+        args: ``json`` (a file for the figures, or None).
+
+    Returns:
+        0 (a MISS of the target does not change the exit status).
+    """
+    trip = measure_dds()
+    p50, p99 = trip.percentile_ms(50), trip.percentile_ms(99)
+    verdict = "PASS" if p99 <= TARGET_DDS_P99_MS else "MISS"
+    print(
+        f"rhino-bt bench --dds: LowCmd sent -> LowState reflecting it, through sim-bridge on lo "
+        f"(domain {DDS_BENCH_DOMAIN}), {len(trip.samples_ms)} commands, {trip.lost} lost\n"
+        f"  round trip p50 {p50:.2f} ms  p99 {p99:.2f} ms  (max {max(trip.samples_ms):.2f} ms)  "
+        f"target p99 <= {TARGET_DDS_P99_MS:g} ms  {verdict}"
+    )
+    if args.json:
+        Path(args.json).write_text(json.dumps(trip.as_dict(), indent=2) + "\n", encoding="utf-8")
+    return 0

@@ -2,7 +2,9 @@
 
 Each sub-command's ``--help`` teaches by example. Bad input (an invalid scenario, a missing
 file) is reported as ``FILE:LINE:COL: error: message (hint)`` with exit status 2 and no
-traceback; a failed ``--check`` exits 1; internal errors keep their traceback.
+traceback; a failed ``--check`` exits 1; a simulation that diverges (its physics state stops
+being finite) stops the run with a message and exit status 3; internal errors keep their
+traceback.
 """
 
 from __future__ import annotations
@@ -33,6 +35,11 @@ examples:
       the office demo in simulation, checked, with a video (head camera | third person)
   rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --layout 3 --person 11 --ood
       another table layout, another simulated person, the out-of-distribution scene
+  rhino-bt tick scenarios/scripts/dining_demo.yaml --robot h1 --iface lo --domain 1 --check
+      the demo over DDS against `rhino-bt sim-bridge` (or the real H1: --iface eth0, domain 0;
+      read docs/robot.md first), timed stand-in policies, in real time
+  rhino-bt tick scenarios/dining.yaml --robot h1 --iface eth0 --dry-run
+      connect to the robot, print its state, send nothing
 """
 
 _VALIDATE_EPILOG = """\
@@ -57,6 +64,7 @@ examples:
   rhino-bt bench                 # dining tree vs the plain state machine, compile time
   rhino-bt bench --json out.json # the same figures, saved
   rhino-bt bench --sim           # the simulation against real time, headless and with --video
+  rhino-bt bench --dds           # LowCmd -> LowState round trip through sim-bridge on loopback
 """
 
 
@@ -69,6 +77,13 @@ examples:
       a quick look: 5 layouts x 2 simulated people per skill
   rhino-bt eval experts --scenario dining --ood --json ood.json
       the out-of-distribution scenes (other colours, clothing, clutter), saved to ood.json
+  rhino-bt eval experts --scenario office --skill pick_book --ood
+      one skill only (repeat --skill for several), out of distribution
+  rhino-bt eval safety --scenario dining --episodes 200 --plot latency.png
+      200 episodes (skills in turn, seeded layouts and people), each run without and with a
+      human hand crossing the moving arm's path: per skill the ticks from the threshold
+      crossing to the hold and to the arm at rest, the minimum distance, toward-hand ticks,
+      success with and without the intrusion; saved to runs/eval_safety_dining.json
 the progress bar goes to stderr; the exit status is 0 whatever the success rates.
 """
 
@@ -76,12 +91,17 @@ the progress bar goes to stderr; the exit status is 0 whatever the success rates
 def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "eval",
-        help="evaluate the scripted experts in simulation",
-        description="Evaluate the scripted experts in the simulation, as the paper's manipulation table.",
+        help="evaluate the scripted experts or the safety guard in simulation",
+        description="Evaluate the scripted experts (the paper's manipulation table) or the safety guard "
+        "(a hand crossing a moving arm) in the simulation.",
         epilog=_EVAL_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("what", choices=("experts",), help="what to evaluate: experts = the manipulation experts")
+    p.add_argument(
+        "what",
+        choices=("experts", "safety"),
+        help="what to evaluate: experts = the manipulation experts; safety = the guard against hand intrusions",
+    )
     p.add_argument(
         "--scenario", required=True, choices=("dining", "office"), help="the scenario (scenarios/NAME.yaml)"
     )
@@ -93,7 +113,19 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--ood", action="store_true", help="the out-of-distribution scenes")
     p.add_argument(
-        "--json", metavar="FILE", help="save the figures here (default: runs/eval_experts_SCENARIO[_ood].json)"
+        "--skill",
+        action="append",
+        metavar="NAME",
+        help="experts: evaluate only this manipulation skill (repeat for several; default: all of them)",
+    )
+    p.add_argument(
+        "--episodes", type=int, default=200, metavar="N", help="safety: episodes, skills in turn (default: 200)"
+    )
+    p.add_argument("--plot", metavar="FILE.png", help="safety: draw the latency histograms here")
+    p.add_argument(
+        "--json",
+        metavar="FILE",
+        help="save the figures here (default: runs/eval_experts_SCENARIO[_ood].json, runs/eval_safety_SCENARIO.json)",
     )
     p.set_defaults(handler=_cmd_eval)
 
@@ -143,7 +175,7 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--dry", action="store_true", help="timed stand-in policies, kinematic stand-in robot")
     mode.add_argument("--sim", action="store_true", help="the MuJoCo simulation with the scripted leader human")
-    mode.add_argument("--robot", choices=("h1",), help="the real robot (not available yet)")
+    mode.add_argument("--robot", choices=("h1",), help="the real H1 over DDS, or sim-bridge (docs/robot.md)")
     p.add_argument("--script", metavar="FILE", help="an intention timeline to play against the scenario")
     p.add_argument("--seconds", type=float, metavar="S", help="how long to run (default: the script's duration_s)")
     p.add_argument("--realtime", action="store_true", help="follow the wall clock (default: as fast as possible)")
@@ -162,6 +194,10 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--policies", choices=("standin", "experts"), default="standin",
         help="standin: reach toward the object and back, timed (default); experts: the scripted experts",
     )
+    robot = p.add_argument_group("the robot over DDS (--robot h1; needs pip install '.[h1]')")
+    robot.add_argument("--iface", metavar="NAME", help="the network interface the robot is on (lo: sim-bridge)")
+    robot.add_argument("--domain", type=int, default=0, metavar="N", help="DDS domain (default: 0, the real H1's)")
+    robot.add_argument("--dry-run", action="store_true", help="connect, read, print the state, send nothing")
     p.add_argument("--json", metavar="FILE", help="write the run summary as JSON here")
     p.add_argument("--check", action="store_true", help="exit 1 when the script's expect block does not hold")
     p.add_argument("--quiet", action="store_true", help="print only problems")
@@ -184,7 +220,64 @@ def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--repeat", type=int, default=3, help="how many runs of each (default: 3)")
     p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     p.add_argument("--sim", action="store_true", help="instead: how fast --sim runs, headless and with --video")
+    p.add_argument(
+        "--dds", action="store_true",
+        help="instead: the LowCmd -> LowState round trip through sim-bridge on loopback (needs '.[h1]')",
+    )
     p.set_defaults(handler=_cmd_bench)
+
+
+_BRIDGE_EPILOG = """\
+examples:
+  rhino-bt sim-bridge --world dining --script scenarios/scripts/dining_demo.yaml
+      serve the dining world on DDS domain 1, interface lo; the human plays the script from
+      the first LowCmd on. In another terminal:
+      rhino-bt tick scenarios/scripts/dining_demo.yaml --robot h1 --iface lo --domain 1 --check
+  rhino-bt sim-bridge --world office --seconds 60
+      the office world with no human, for 60 s
+needs pip install '.[h1]' (Cyclone DDS 0.10.x); stops on Ctrl-C or SIGTERM.
+"""
+
+
+def _add_sim_bridge(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "sim-bridge",
+        help="a MuJoCo H1 that speaks the real robot's DDS topics",
+        description=(
+            "Run the MuJoCo world in real time behind the H1's DDS topics: rt/lowcmd and rt/lowstate "
+            "(arm motors 12-19, PD at 500 Hz), rt/inspire/cmd and rt/inspire/state, and the project's "
+            "rt/rhino/human_hands with the simulated human's hand points."
+        ),
+        epilog=_BRIDGE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--world", choices=("dining", "office"), help="the world (default: the script's, else dining)")
+    p.add_argument("--script", metavar="FILE", help="the script the simulated human plays (default: no human)")
+    p.add_argument("--domain", type=int, default=1, metavar="N", help="DDS domain (default: 1)")
+    p.add_argument("--iface", default="lo", metavar="NAME", help="network interface (default: lo)")
+    p.add_argument("--layout", type=int, default=0, metavar="N", help="seed of the table layout (default: 0)")
+    p.add_argument("--person", type=int, metavar="N", help="seed of the simulated person (default: the script's)")
+    p.add_argument("--seconds", type=float, metavar="S", help="stop after S seconds (default: run until stopped)")
+    p.set_defaults(handler=_cmd_sim_bridge)
+
+
+def _cmd_sim_bridge(args: argparse.Namespace) -> int:
+    from rhino_bt import dsl
+
+    script = dsl.load_script(args.script) if args.script else None
+    world = args.world or (script.scenario.world if script is not None else "dining")
+    if script is not None and script.scenario.world != world:
+        print(f"rhino-bt sim-bridge: the script plays the {script.scenario.world} world, not {world}", file=sys.stderr)
+        return 2
+    from rhino_bt.sim.bridge import make_bridge, serve
+
+    bridge = make_bridge(
+        world, domain=args.domain, iface=args.iface, script=script, layout=args.layout, person_seed=args.person
+    )
+    print(f"sim-bridge: {world} world on DDS domain {args.domain}, interface {args.iface}", flush=True)
+    stats = serve(bridge, args.seconds)
+    print(stats.format(), flush=True)
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -203,6 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_tick(sub)
     _add_bench(sub)
     _add_eval(sub)
+    _add_sim_bridge(sub)
     return parser
 
 
@@ -222,6 +316,10 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from rhino_bt.bench import bench_command, bench_sim_command
 
+    if args.dds:
+        from rhino_bt.bench import bench_dds_command
+
+        return bench_dds_command(args)
     status: int = bench_sim_command(args) if args.sim else bench_command(args)
     return status
 
@@ -229,11 +327,21 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_eval(args: argparse.Namespace) -> int:
     from rhino_bt.sim.evaluate import eval_experts_command
 
+    if args.what == "safety":
+        from rhino_bt.sim.eval_safety import eval_safety_command
+
+        if args.episodes < 1:
+            print("rhino-bt eval safety: --episodes must be at least 1", file=sys.stderr)
+            return 2
+        if args.ood:
+            print("rhino-bt eval safety: --ood is for eval experts only", file=sys.stderr)
+            return 2
+        return eval_safety_command(args.scenario, episodes=args.episodes, json_path=args.json, plot_path=args.plot)
     if args.layouts < 1 or args.people < 1:
         print("rhino-bt eval: --layouts and --people must be at least 1", file=sys.stderr)
         return 2
     return eval_experts_command(
-        args.scenario, layouts=args.layouts, people=args.people, ood=args.ood, json_path=args.json
+        args.scenario, layouts=args.layouts, people=args.people, ood=args.ood, json_path=args.json, skills=args.skill
     )
 
 
@@ -242,9 +350,18 @@ def _cmd_tick(args: argparse.Namespace) -> int:
     from rhino_bt.runtime.session import run_dry, script_for
     from rhino_bt.scenario import Script
 
-    if args.robot:
-        print("rhino-bt tick: --robot h1 is not available in this version; use --dry or --sim", file=sys.stderr)
+    if not args.robot and (args.iface or args.dry_run):
+        print("rhino-bt tick: --iface and --dry-run go with --robot h1", file=sys.stderr)
         return 2
+    if args.robot and not args.iface:
+        print("rhino-bt tick: --robot h1 needs --iface NAME (lo for rhino-bt sim-bridge; see docs/robot.md)",
+              file=sys.stderr)
+        return 2
+    if args.robot and args.dry_run:
+        from rhino_bt.runtime.robot_session import dry_run_h1
+
+        dry_run_h1(args.domain, args.iface, sys.stdout)
+        return 0
     if not args.sim and (args.video or args.viewer or args.ood or args.person is not None or args.layout):
         print("rhino-bt tick: --video, --viewer, --layout, --person and --ood go with --sim", file=sys.stderr)
         return 2
@@ -266,6 +383,14 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
         if args.video and not args.quiet:
             print(f"video: {args.video}")
+    elif args.robot:
+        from rhino_bt.runtime.robot_session import run_h1
+
+        try:
+            summary = run_h1(script, domain=args.domain, iface=args.iface, seconds=args.seconds, log_path=args.log)
+        except KeyboardInterrupt:
+            print("rhino-bt tick: stopped by Ctrl-C: the arms were held, then released to damping", file=sys.stderr)
+            return 130
     else:
         summary = run_dry(script, seconds=args.seconds, log_path=args.log, realtime=args.realtime)
     if not args.quiet:

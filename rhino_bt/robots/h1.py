@@ -17,7 +17,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from rhino_bt.robots.profile import RobotProfile, build_groups
+from rhino_bt.robots.profile import RobotProfile, VelocityRamp, build_groups
 from rhino_bt.scenario import EMPTY
 
 _ARM = ("shoulder_pitch_joint", "shoulder_roll_joint", "shoulder_yaw_joint", "elbow_joint", "hand_joint")
@@ -51,6 +51,14 @@ _RANGES = _LEFT_ARM_RANGE + _RIGHT_ARM_RANGE + _HAND_RANGE + _HAND_RANGE + _HEAD
 
 _ARM_VEL = [9.0, 9.0, 20.0, 20.0, 12.0]
 _VELOCITY = np.array(_ARM_VEL + _ARM_VEL + [0.5] * 12 + [3.0, 3.0])
+# The command filter's limits. Arms and head: the speed limits above, and limits on speeding up
+# (rad/s²; the project's choice, no Unitree figure: an arm joint reaches the ramp's final
+# 6 rad/s in 0.15 s). Fingers: no speed limit in the filter (inf), since the Inspire hand's own
+# controller ramps its targets; the filter still clamps their range and rejects NaN.
+_COMMAND_VELOCITY = np.array(_ARM_VEL + _ARM_VEL + [np.inf] * 12 + [3.0, 3.0])
+_ACCELERATION = np.array([40.0] * 10 + [np.inf] * 12 + [20.0, 20.0])
+# RHINO's released code: the arms' joint speed limit ramps from 1 to 6 rad/s over 3 s.
+_ARM_RAMP = VelocityRamp(start=1.0, end=6.0, duration_s=3.0, groups=("left_arm", "right_arm"))
 
 # Arms at rest. NB: at q = 0 the H1's forearm already points forward (elbow bent 90 degrees,
 # FACTS §2: the hand base at x 0.282 in the pelvis frame); elbow +1.57 hangs the forearm down.
@@ -112,7 +120,92 @@ H1 = RobotProfile(
     upper=np.array([hi for _, hi in _RANGES]),
     velocity=_VELOCITY,
     idle_pose=idle_pose,
+    acceleration=_ACCELERATION,
+    command_velocity=_COMMAND_VELOCITY,
+    ramp=_ARM_RAMP,
+    key_point_names=KEY_POINT_NAMES,
 )
 
 PROFILES: dict[str, RobotProfile] = {"h1": H1}
 """Robot profiles by the name a scenario's ``robot:`` gives."""
+
+
+# ----------------------------------------------------------------------------- the real H1 over DDS
+# FACTS §4: the unitree_go LowCmd_/LowState_ have 20 motor slots; the right arm comes first.
+
+DDS_ARM_MOTORS: dict[str, int] = {
+    "right_shoulder_pitch_joint": 12,
+    "right_shoulder_roll_joint": 13,
+    "right_shoulder_yaw_joint": 14,
+    "right_elbow_joint": 15,
+    "left_shoulder_pitch_joint": 16,
+    "left_shoulder_roll_joint": 17,
+    "left_shoulder_yaw_joint": 18,
+    "left_elbow_joint": 19,
+}
+"""Profile joint -> DDS motor slot, for the eight arm joints the protocol carries."""
+
+DDS_LOCKED_MOTORS: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11)
+"""Legs and torso: locked at the pose measured at start (slot 9 is unused)."""
+DDS_LOCKED_KP = 300.0
+"""Gain that locks the legs and torso (Unitree's xr_teleoperate H1 arm controller, FACTS §4)."""
+DDS_LOCKED_KD = 5.0
+"""Damping of the locked legs and torso, and of every motor once released."""
+DDS_WEAK_MOTORS: frozenset[int] = frozenset({10, 11, *DDS_ARM_MOTORS.values()})
+"""Ankles and arms: mode 0x01 ("weak" motors); the others take 0x0A (FACTS §4)."""
+
+DDS_WRIST = "held"
+"""How the wrist roll (``*_hand_joint``) is driven over DDS: it has no slot in the public
+protocol, so it is *held*: never commanded, assumed at :data:`WRIST_HOLD_RAD`, and the backend
+warns once when a skill asks for another angle."""
+WRIST_HOLD_RAD = 0.0
+"""The angle the held wrist roll is assumed (and, in the simulator bridge, servoed) at."""
+
+INSPIRE_ORDER: tuple[str, ...] = tuple(
+    f"{side}_{joint}_joint"
+    for side in ("R", "L")
+    for joint in (
+        "pinky_proximal",
+        "ring_proximal",
+        "middle_proximal",
+        "index_proximal",
+        "thumb_proximal_pitch",
+        "thumb_proximal_yaw",
+    )
+)
+"""The profile joint of each Inspire DDS slot (FACTS §4: right hand first; pinky, ring, middle,
+index, thumb bend, thumb rotation)."""
+
+_INSPIRE_RANGE = {"pinky_proximal": (0.0, 1.7), "ring_proximal": (0.0, 1.7), "middle_proximal": (0.0, 1.7),
+                  "index_proximal": (0.0, 1.7), "thumb_proximal_pitch": (0.0, 0.5),
+                  "thumb_proximal_yaw": (-0.1, 1.3)}
+INSPIRE_LOWER: np.ndarray = np.array([_INSPIRE_RANGE[n[2:-6]][0] for n in INSPIRE_ORDER])
+"""Radians at Inspire 1.0 (open), per slot."""
+INSPIRE_UPPER: np.ndarray = np.array([_INSPIRE_RANGE[n[2:-6]][1] for n in INSPIRE_ORDER])
+"""Radians at Inspire 0.0 (closed), per slot."""
+
+
+def inspire_from_rad(rad: np.ndarray) -> np.ndarray:
+    """Inspire units (1 = open, 0 = closed) of finger angles in :data:`INSPIRE_ORDER`.
+
+    Args:
+        rad: 12 joint angles (rad), in Inspire slot order.
+
+    Returns:
+        12 values in [0, 1].
+    """
+    out: np.ndarray = np.clip((INSPIRE_UPPER - rad) / (INSPIRE_UPPER - INSPIRE_LOWER), 0.0, 1.0)
+    return out
+
+
+def rad_from_inspire(units: np.ndarray) -> np.ndarray:
+    """Finger angles (rad) of Inspire units, the inverse of :func:`inspire_from_rad`.
+
+    Args:
+        units: 12 values (1 = open), in Inspire slot order.
+
+    Returns:
+        12 joint angles (rad).
+    """
+    out: np.ndarray = INSPIRE_UPPER - np.clip(units, 0.0, 1.0) * (INSPIRE_UPPER - INSPIRE_LOWER)
+    return out

@@ -159,6 +159,7 @@ def run_sim(
     Returns:
         The run's summary.
     """
+    import rhino_bt.sim  # noqa: F401  (first: it selects headless OpenGL before MuJoCo is imported)
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
     from rhino_bt.robots.kinematics import H1Kinematics
     from rhino_bt.sim.human import LeaderHuman, Person
@@ -185,9 +186,13 @@ def run_sim(
         scenario.id,
         robot_point_fn=lambda: world.data.site_xpos[wrist].copy(),
         base_pos=tuple(pelvis),
+        on_hold=world.hold,
+        offered=world.offering,
+        holder_of=world.holder_of,
     )
     sensor = _HumanSensor(human, objects, pelvis)
-    backend = MujocoSimBackend(world, profile, kinematics, sensor, scenario.period_s)
+    # the guard does its own FK of the measured joints: the observation needs no key points
+    backend = MujocoSimBackend(world, profile, None, sensor, scenario.period_s)
     outcomes = ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent))
     factory: PolicyFactory
     if opts.policies == "experts":
@@ -196,11 +201,14 @@ def run_sim(
         factory = _SuccessChecked(ExpertPolicies(world, kinematics, profile, human, outcomes), world)
     else:
         factory = SimStandInPolicies(world, kinematics, profile, outcomes)
-    tree = compile_tree(scenario, factory)
+    tree = compile_tree(scenario, factory, key_points=kinematics.key_points)
     source = ScriptIntentionSource(script, list(scenario.intentions))
     log = TickLog(log_path) if log_path is not None else None
     viewer = open_viewer(world.model, world.data) if opts.viewer else None
-    video = VideoRecorder(opts.video, world.model, fps=scenario.rate_hz) if opts.video is not None else None
+    video: VideoRecorder | None = None
+    if opts.video is not None:  # safety markers: spheres that overlap when a pair is inside threshold_m
+        radius = scenario.safety.threshold_m / 2
+        video = VideoRecorder(opts.video, world.model, fps=scenario.rate_hz, marker_radius=radius)
 
     def on_tick(record: dict[str, object]) -> None:
         if video is not None:
