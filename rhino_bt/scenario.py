@@ -378,7 +378,33 @@ class DisturbEvent:
     mark: Mark = field(default=Mark("<default>"), compare=False)
 
 
-TimelineEvent = IntentionEvent | HandNearEvent | PerceptionLostEvent | OutcomeEvent | DisturbEvent
+TAKE_OBJECTS: Mapping[str, str] = MappingProxyType(
+    {"plate": "dining", "tissue": "dining", "cap": "office", "book": "office"}
+)
+"""What the robot hands to the human, so what a script's human can take (``take:`` events) ->
+the world that has it."""
+
+TAKE_WITHIN_S = 10.0
+"""How long a ``take`` event's human waits for the robot's offer by default (s)."""
+
+
+@dataclass(frozen=True)
+class TakeEvent:
+    """The human takes ``obj`` when the robot hands it over.
+
+    From ``t``, for up to ``within_s`` seconds, the human waits for the robot to hold ``obj``
+    out; then it reaches for it with the hand on its side, takes it and keeps it (a later
+    handing gesture can give it back). No offer in that window: nothing happens. ``--dry``
+    has no objects and ignores it.
+    """
+
+    t: float
+    obj: str
+    within_s: float = TAKE_WITHIN_S
+    mark: Mark = field(default=Mark("<default>"), compare=False)
+
+
+TimelineEvent = IntentionEvent | HandNearEvent | PerceptionLostEvent | OutcomeEvent | DisturbEvent | TakeEvent
 
 
 @dataclass(frozen=True)

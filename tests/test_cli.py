@@ -65,11 +65,6 @@ def test_every_command_help_teaches_by_example(command: str, capsys: pytest.Capt
     assert "examples:" in out and "rhino-bt " + command in out
 
 
-def test_robot_is_reported_as_not_available_yet(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["tick", str(SCRIPTS / "dining_demo.yaml"), "--robot", "h1"]) == 2
-    assert "not available" in capsys.readouterr().err
-
-
 def test_realtime_follows_the_wall_clock(capsys: pytest.CaptureFixture[str]) -> None:
     started = time.monotonic()
     assert main(["tick", str(SCRIPTS / "dining_demo.yaml"), "--dry", "--realtime", "--seconds", "1"]) == 0

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from rhino_bt.policies.standin import IdlePolicy, ReturnToStartPolicy
+from rhino_bt.policies.standin import ReturnToStartPolicy
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.sim.experts import EXPERTS, ExpertPolicies
-from rhino_bt.sim.experts.base import ScriptedExpert
+from rhino_bt.sim.experts.base import ClearingIdle, ScriptedExpert
 from rhino_bt.sim.experts.setup import _scenario, run_episode
 from rhino_bt.sim.standin import ReachStandInPolicy
 from rhino_bt.sim.world import build_world
@@ -57,7 +57,7 @@ def test_factory_kinds_and_fallback() -> None:
     world = build_world("office", seed=0)
     factory = ExpertPolicies(world, H1Kinematics(), H1)
     assert isinstance(factory.policy_for(sc.skills["pick_stamp"]), ScriptedExpert)
-    assert isinstance(factory.policy_for(sc.skills["idle"]), IdlePolicy)
+    assert isinstance(factory.policy_for(sc.skills["idle"]), ClearingIdle)  # clears the table, then idles
     assert isinstance(factory.return_policy(sc.skills["pick_stamp"]), ReturnToStartPolicy)
     missing = [name for name, s in sc.skills.items() if s.kind.value == "manipulation" and name not in EXPERTS]
     for name in missing:

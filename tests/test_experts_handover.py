@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from rhino_bt.scenario import IntentionEvent
+from rhino_bt.scenario import IntentionEvent, TakeEvent
 from rhino_bt.sim.experts import EXPERTS
 from rhino_bt.sim.experts import dining as D
 from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, _scenario, run_episode
@@ -70,6 +70,7 @@ def test_human_scripts_are_valid_for_the_scenario() -> None:
     for skill in HANDOVER:
         setup = HUMAN_SCRIPTS[skill]
         assert skill in sc.skills
-        assert setup.near_hand in ("left", "right")
-        assert setup.reach_to is None or setup.reach_to in build_world("dining", seed=0).objects
+        objects = build_world("dining", seed=0).objects
+        assert all(o in objects for o in setup.holding)
         assert all(e.t >= 0.0 for e in setup.timeline())
+        assert all(e.obj in objects for e in setup.timeline() if isinstance(e, TakeEvent))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import pytest
 
+from rhino_bt.scenario import TakeEvent
 from rhino_bt.sim.experts import EXPERTS
 from rhino_bt.sim.experts import office as O
 from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, PREREQUISITES, _scenario, run_episode
@@ -33,8 +34,7 @@ def test_human_scripts_are_valid_for_the_scenario() -> None:
     for skill in ("settle_cap", "handover_cap"):
         setup = HUMAN_SCRIPTS[skill]
         assert skill in sc.skills
-        assert setup.near_hand in ("left", "right")
-        assert setup.reach_to is None or setup.reach_to in objects
+        assert all(e.obj in objects for e in setup.timeline() if isinstance(e, TakeEvent))
         assert all(e.t >= 0.0 for e in setup.timeline())
         assert set(setup.holding) <= set(objects)
 

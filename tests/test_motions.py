@@ -108,9 +108,25 @@ def _palm_gaps(rows, bottle: bool, start: float = 2.5, end: float = 4.5) -> np.n
 
 @pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05)), (2, None), (3, None)])
 def test_shake_hands_meets_the_human_hand(seed: int, root: tuple[float, float] | None) -> None:
-    rows, _, _ = run("shake_hands", seed, seconds=5.0, root=root)
+    """The fingers meet the human's hand while the wrist (the last safety key point) stays
+    outside the supervisor's 0.10 m of every human hand point: the handshake is never paused."""
+    from rhino_bt.robots.kinematics import H1Kinematics
+
+    rows, commands, policy = run("shake_hands", seed, seconds=5.0, root=root)
     gaps = _palm_gaps(rows, bottle=False)
-    assert gaps.size > 30 and gaps.max() < 0.1, f"palm to hand {gaps.min():.3f}..{gaps.max():.3f} m"
+    assert gaps.size > 30 and gaps.max() < 0.16, f"palm to hand {gaps.min():.3f}..{gaps.max():.3f} m"
+    kinematics = H1Kinematics()
+    pelvis = policy.view.pelvis
+    fingers = [f"R_{f}_intermediate" for f in ("index", "middle", "ring", "pinky")]
+    for (t, _, points, _), q in zip(rows, commands, strict=True):
+        if not 2.5 <= t <= 4.5:
+            continue
+        human = points - pelvis
+        clearance = np.linalg.norm(kinematics.key_points(q)[:, None] - human[None], axis=2).min()
+        assert clearance > 0.105, f"a robot key point {clearance:.3f} m from the human's hand at t={t:.2f}"
+        frames = kinematics.link_frames(q)
+        reach = min(float(np.linalg.norm(human - frames[f][:3, 3], axis=1).min()) for f in fingers)
+        assert reach < 0.08, f"the robot's fingers {reach:.3f} m from the human's hand at t={t:.2f}"
 
 
 @pytest.mark.parametrize(("seed", "root"), [(0, (1.0, 0.05)), (1, (1.05, -0.05)), (2, None), (3, None)])

@@ -69,9 +69,21 @@ def test_viewer_without_a_display_is_a_clear_error(
 
 def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
     script = load_script(SCRIPTS / "dining_demo.yaml")
-    summary = run_sim(script, seconds=12.0, options=SimOptions(policies="experts"))
-    # pick_can (an expert) is interrupted by handing_plate and undone by place_can (an expert)
-    assert summary.skills_started[:3] == ["pick_can", "place_can", "get_plate_from_human"]
+    summary = run_sim(script, seconds=39.0, options=SimOptions(policies="experts"))
+    # pick_can (an expert) is interrupted by waving and undone by place_can (an expert); then the
+    # plate goes round: picked from the table, handed to the human (its `take`), handed back
+    assert summary.skills_started[:6] == [
+        "pick_can",
+        "place_can",
+        "wave",
+        "pick_plate_from_table",
+        "handover_plate",
+        "get_plate_from_human",
+    ]
     pick, undo = [run for run in summary.runs if run.role.counts_as_skill][:2]
     assert (pick.skill, pick.result and pick.result.value) == ("pick_can", "interrupted")
     assert (undo.skill, undo.role.value) == ("place_can", "reverse")
+    results = {run.skill: run.result and run.result.value for run in summary.runs}
+    assert results["handover_plate"] == "success"  # the human took the plate held out
+    assert results["get_plate_from_human"] == "success"  # and handed it back, held by the rim
+    assert summary.final["left"] == "plate"

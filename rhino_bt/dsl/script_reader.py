@@ -15,6 +15,8 @@ from rhino_bt.errors import Diagnostic, Mark, did_you_mean
 from rhino_bt.scenario import (
     DISTURB_KINDS,
     DISTURB_OBJECTS,
+    TAKE_OBJECTS,
+    TAKE_WITHIN_S,
     DisturbEvent,
     Expectation,
     HandNearEvent,
@@ -25,14 +27,15 @@ from rhino_bt.scenario import (
     Scenario,
     Script,
     SkillResult,
+    TakeEvent,
     TimelineEvent,
 )
 
 SCRIPT_KEYS = ("scenario", "duration_s", "people", "timeline", "expect")
-EVENT_KINDS = ("intention", "hand_near_s", "perception_lost_s", "outcome", "disturb")
+EVENT_KINDS = ("intention", "hand_near_s", "perception_lost_s", "outcome", "disturb", "take")
 HOLD_KINDS = ("intention", "disturb")
 DISTURB_HOLD_S = 2.0
-EVENT_KEYS = ("t", *EVENT_KINDS, "hold_s")
+EVENT_KEYS = ("t", *EVENT_KINDS, "hold_s", "within_s")
 EXPECT_KEYS = ("skills", "results", "final", "refused")
 OUTCOME_RESULTS = ("success", "timeout", "failed")
 EXPECT_RESULTS = tuple(r.value for r in SkillResult)
@@ -183,6 +186,8 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
             "hold_s belongs to intention events only",
             "and to disturb events",
         )
+    if "within_s" in entries and kind != "take":
+        r.error(entries["within_s"].key_node, "within_s belongs to take events only")
     skills = tuple(scenario.skills) if scenario is not None else None
     intentions = tuple(scenario.intentions) if scenario is not None else None
     value = entries[kind].value
@@ -196,6 +201,8 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
             event = IntentionEvent(t=t, intention=name, hold_s=hold_s, mark=mark)
     elif kind == "disturb":
         event = _read_disturb(r, entries, value, t, scenario, mark)
+    elif kind == "take":
+        event = _read_take(r, entries, value, t, scenario, mark)
     elif kind in ("hand_near_s", "perception_lost_s"):
         seconds = r.number(value, kind, low=0.0, low_open=True)
         if seconds is not None and t is not None:
@@ -244,6 +251,29 @@ def _read_disturb(
     if name is None or hold_s is None or t is None:
         return None
     return DisturbEvent(t=t, kind=name, hold_s=hold_s, mark=mark)
+
+
+def _read_take(
+    r: Reader, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
+) -> TakeEvent | None:
+    obj = r.name(value, "take")
+    if obj is not None and obj not in TAKE_OBJECTS:
+        r.error(value, f"the robot hands over no '{obj}'", did_you_mean(obj, tuple(TAKE_OBJECTS)))
+        obj = None
+    if obj is not None and scenario is not None and scenario.world != TAKE_OBJECTS[obj]:
+        r.error(
+            value,
+            f"'{obj}' is in the {TAKE_OBJECTS[obj]} world; this scenario's world is '{scenario.world}'",
+            "objects handed over in this world: "
+            + (", ".join(o for o, w in TAKE_OBJECTS.items() if w == scenario.world) or "none"),
+        )
+        obj = None
+    within_s: float | None = TAKE_WITHIN_S
+    if "within_s" in entries:
+        within_s = r.number(entries["within_s"].value, "within_s", low=0.0, low_open=True)
+    if obj is None or within_s is None or t is None:
+        return None
+    return TakeEvent(t=t, obj=obj, within_s=within_s, mark=mark)
 
 
 def _names(r: Reader, node: Node, what: str, kind: str, names: tuple[str, ...] | None) -> tuple[str, ...] | None:

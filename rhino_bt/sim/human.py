@@ -55,6 +55,7 @@ from rhino_bt.scenario import (
     IntentionEvent,
     PerceptionLostEvent,
     Script,
+    TakeEvent,
     TimelineEvent,
 )
 from rhino_bt.sim import gestures as G
@@ -381,6 +382,9 @@ class _Held:
     pos0: np.ndarray
     quat0: np.ndarray
     gravcomp: float
+    reach_out: float = 0.0
+    """How far the object's centre sits beyond the palm centre, along the fingers (m): a wide
+    object is held by its edge (:data:`WIDE_M`, :data:`EDGE_GRIP_M`)."""
 
 
 @dataclass
@@ -393,6 +397,17 @@ class _Placing:
     pos: np.ndarray
     quat: np.ndarray
 
+
+WIDE_M = 0.08
+"""A flat object (:data:`FLAT_M`) whose longest half-extent passes this (m) is wider than a hand:
+the human holds it by its edge, not on the palm (a plate, a sheet of paper)."""
+
+FLAT_M = 0.02
+"""An object whose thinnest half-extent is at most this (m) is flat."""
+
+EDGE_GRIP_M = 0.04
+"""How far in from its edge the fingers hold a wide object (m): the rest of it is held out
+beyond the fingertips, as people hold a plate they hand over."""
 
 TAKING_ACTS = ("take_can", "snatch_sponge")
 """Disturbances in which the human takes the object away (and puts it back)."""
@@ -450,6 +465,36 @@ class _Act:
         return self.back + self.reach_s
 
 
+TAKE_LEAD_M = 0.04
+"""A taking hand's fingertip goes this far past the object's origin, toward the robot, so that
+the palm comes over the object (the grasp rules take it within ``HUMAN_TAKE_M`` of the palm)."""
+
+
+@dataclass
+class _Take:
+    """One ``take`` event as the human performs it: wait for the offer, reach, take, carry.
+
+    ``level`` rises from 0 to 1 over ``reach_s`` while the robot offers the object and the
+    human has not got it yet, and falls back to 0 otherwise (the object taken, or the offer
+    withdrawn); the reach's weight is ``_smooth(level)``.
+    """
+
+    obj: str
+    start: float
+    end: float
+    reach_s: float
+    hand: str | None = None
+    level: float = 0.0
+    taken: bool = False
+    target: np.ndarray | None = None
+    """Where the fingertip goes: it follows the offered object, frozen once taken (the hand
+    that carries it away must not chase it)."""
+
+    def over(self, t: float) -> bool:
+        """Whether the act is done: taken or too late, and the hand back."""
+        return (self.taken or t >= self.end) and self.level <= 0.0
+
+
 class LeaderHuman:
     """The scripted leader human of one world (see the module docstring).
 
@@ -472,6 +517,10 @@ class LeaderHuman:
         on_hold: called ``(object, holder)`` when the human takes an object (holder
             ``human_left`` / ``human_right``) or lets it go (None): e.g. ``world.hold``, so that
             ``world.held_by`` knows.
+        offered: ``offered(object)``: whether the robot holds it out to the human now
+            (``world.offering``); ``take`` events wait for it. None: nothing is ever offered.
+        holder_of: ``holder_of(object)``: who holds it (``world.holder_of``); a ``take`` ends
+            when the grasp rules hand the object to a human hand.
 
     Raises:
         ValueError: when the model's human is another person, or the timeline names an
@@ -496,9 +545,13 @@ class LeaderHuman:
         image_size: tuple[int, int] = DEFAULT_IMAGE_SIZE,
         update: bool = True,
         on_hold: Callable[[str, str | None], None] | None = None,
+        offered: Callable[[str], bool] | None = None,
+        holder_of: Callable[[str], str | None] | None = None,
     ) -> None:
         self.model = model
         self.on_hold = on_hold
+        self.offered = offered
+        self.holder_of = holder_of
         self.data = data
         self.person = person
         self.dims = person.dims()
@@ -540,6 +593,9 @@ class LeaderHuman:
             _Act(e.kind, DISTURB_OBJECTS[e.kind][0], e.t, e.hold_s, ACT_REACH_S / person.speed)
             for e in events
             if isinstance(e, DisturbEvent)
+        ]
+        self._takes = [
+            _Take(e.obj, e.t, e.t + e.within_s, ACT_REACH_S / person.speed) for e in events if isinstance(e, TakeEvent)
         ]
         self._placing: dict[str, _Placing] = {}
         self._begun: set[int] = set()
@@ -700,6 +756,7 @@ class LeaderHuman:
         Args:
             t: the simulation time.
         """
+        dt = max(0.0, t - self._t)
         self._t = t
         rest = self._rest(t)
         pose = rest
@@ -728,6 +785,8 @@ class LeaderHuman:
                     pose = G.blend(pose, G.reach_tip(ctx, pose, self.near_hand, np.asarray(point, dtype=float)), w)
         for act in self._acts:
             pose = self._act(act, t, pose, rest)
+        for take in self._takes:
+            pose = self._take(take, t, dt, pose, rest)
         self._pose, self._shown = pose, shown
         pos, rot, _ = G.forward(self.dims, self.root, pose)
         self.data.mocap_pos[self._mocap] = pos
@@ -809,6 +868,35 @@ class LeaderHuman:
         ctx = self._context(span, rest)
         return G.blend(pose, G.reach_tip(ctx, pose, act.hand, act.target, max_step=0.3), w)
 
+    def _take(self, take: _Take, t: float, dt: float, pose: G.Pose, rest: G.Pose) -> G.Pose:
+        """``pose`` with the taking hand reaching for the offered object (:class:`_Take`)."""
+        if t < take.start or take.over(t):
+            return pose
+        holder = self.holder_of(take.obj) if self.holder_of is not None else None
+        if not take.taken and holder is not None and holder.startswith("human_"):
+            take.taken = True
+            if take.obj not in self._held:  # the grasp rules' weld hands it to the carry
+                self.attach(take.obj, holder.removeprefix("human_"), blend_s=ACT_GRASP_S)
+        offered = not take.taken and t < take.end and self.offered is not None and self.offered(take.obj)
+        step = dt / take.reach_s if take.reach_s > 0 else 1.0
+        take.level = min(1.0, take.level + step) if offered else max(0.0, take.level - step)
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, take.obj)
+        if body >= 0 and not take.taken:
+            target = self.data.xpos[body].copy()  # the grasp rules measure the take from here
+            toward = self.base_pos[:2] - np.array([self.root.x, self.root.y])
+            target[:2] += TAKE_LEAD_M * toward / max(float(np.linalg.norm(toward)), 1e-9)
+            take.target = target
+        target = take.target
+        if take.level <= 0.0 or target is None:
+            return pose
+        if take.hand is None:
+            take.hand = self._hand_toward(target)
+            if take.hand in self.busy_hands:
+                take.hand = "left" if take.hand == "right" else "right"
+        span = _Span("take", take.obj, take.start, take.end, take.reach_s, 0.0, 0.0, 0.0, np.zeros(8))
+        reach = G.reach_tip(self._context(span, rest), pose, take.hand, target, max_step=0.3)
+        return G.blend(pose, reach, _smooth(take.level))
+
     def _hand_toward(self, target: np.ndarray) -> str:
         """The hand on the target's side of the human (the human's left is the world's -y here)."""
         local = G.rot_z(self.root.yaw).T @ (np.asarray(target, dtype=float) - np.array([self.root.x, self.root.y, 0.0]))
@@ -887,11 +975,19 @@ class LeaderHuman:
             pos0=self.data.xpos[b].copy(),
             quat0=self.data.xquat[b].copy(),
             gravcomp=float(m.body_gravcomp[b]) if old is None else old.gravcomp,
+            reach_out=self._reach_out(float(half[thin]), float(half[long_])),
         )
         m.body_gravcomp[b] = 1.0
         self._released_at.pop(name, None)
         if self.on_hold is not None:
             self.on_hold(name, f"human_{hand}")
+
+    def _reach_out(self, half_thin: float, half_long: float) -> float:
+        """How far beyond the palm centre a held object's centre sits (:data:`WIDE_M`)."""
+        if half_thin > FLAT_M or half_long <= WIDE_M:
+            return 0.0
+        tip = self.dims.index_reach - 0.55 * self.dims.palm  # palm centre to the index fingertip
+        return tip - EDGE_GRIP_M + half_long
 
     def release(self, name: str, pos: Sequence[float] | None = None, quat: Sequence[float] | None = None) -> None:
         """Stop carrying an object; the physics has it again, at rest.
@@ -921,7 +1017,7 @@ class LeaderHuman:
         k = self._hand_index[held.hand]
         r_hand = rot[k]
         normal = np.array([0.0, -G.SIGN[held.hand], 0.0])
-        palm = np.array([0.0, 0.0, -0.55 * self.dims.palm]) + normal * held.lift
+        palm = np.array([0.0, 0.0, -0.55 * self.dims.palm - held.reach_out]) + normal * held.lift
         r_obj = r_hand @ held.r_off
         p = pos[k] + r_hand @ palm - r_obj @ held.centre
         quat = G.quat_from_mat(r_obj)

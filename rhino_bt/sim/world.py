@@ -164,6 +164,8 @@ class World:
         lamp_on: the lamp's state (office; True in the dining world, which has none).
         stamp_marks: marks made on the paper since the last reset.
         person: the simulated person standing across the table, or None.
+        offers: object name -> the sim time the robot last held it out to the human
+            (:meth:`offer`, :meth:`offering`).
     """
 
     name: str
@@ -180,6 +182,7 @@ class World:
     person: object | None = None
     grasp: Any = None
     """The grasp constraints (:class:`rhino_bt.sim.grasp.GraspConstraints`), updated every step."""
+    offers: dict[str, float] = field(default_factory=dict)
     _switch_armed: bool = True
     _face_touching: bool = False
     _face_apart_steps: int = 1 << 30
@@ -276,6 +279,20 @@ class World:
             raise ValueError(f"unknown holder {holder!r}; one of {HOLDERS}")
         else:
             self.held_by[name] = holder
+
+    def offer(self, name: str) -> None:
+        """The robot holds ``name`` out to the human now (what a person across the table sees:
+        the arm out, still, the object in the hand). Said every tick while it lasts: the experts
+        say it while they wait for the human's take."""
+        self.offers[name] = float(self.data.time)
+
+    def offering(self, name: str, within_s: float = 0.1) -> bool:
+        """Whether the robot has held ``name`` out in the last ``within_s`` seconds (an offer
+        lapses by itself once the skill that made it stops saying it)."""
+        t = self.offers.get(name)
+        return t is not None and float(self.data.time) - t <= within_s and bool(
+            (self.holder_of(name) or "").startswith("robot")
+        )
 
     def geom_id(self, name: str) -> int:
         """A geom's id by name (cached)."""

@@ -1,92 +1,105 @@
 # The dining demo: one run that visits every skill and every intention of scenarios/dining.yaml,
 # with an interruption undone by a reverse skill, prerequisites inserted by the resolver, a
-# cancel, a hand inside the safety distance and a lost human observation.
+# cancel, a hand inside the safety distance and a lost human observation. The one plate goes
+# round: the robot picks it from the table, hands it to the human, gets it back, washes it and
+# puts it on the stack.
 #
 # Timing (DESIGN §4, planner of dining.yaml, 30 Hz): a gesture becomes the candidate 3 ticks
 # after it starts and is accepted 20 ticks later (about t + 0.75 s); interrupting a running
 # manipulation needs 30 ticks (cancel: 20), i.e. a gesture held > 1.2 s; nothing is accepted for
 # 30 ticks after a manipulation ends. A manipulation succeeds after about 0.85 * nominal_s
-# (--dry); a motion lasts until about 0.75 s after the gesture stops. Times in the comments are
-# approximate starts and ends, state is [left, right].
+# (--dry) or when its success check holds (--sim: the scripted experts, whose times vary with
+# the layout and the person); a motion lasts until about 0.75 s after the gesture stops. Each
+# request leaves room for the slower of the two plus a margin. Times in the comments are
+# approximate starts and ends; state is [left, right].
 #
 #   rhino-bt tick scenarios/scripts/dining_demo.yaml --dry --check
+#   rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --check --layout 2 --person 1
 
 scenario: ../dining.yaml
-duration_s: 162
+duration_s: 176
 timeline:
-  # 1. Point at the can: pick_can starts (~1.7 s; it would end at ~6.3 s).
+  # 1. Point at the can: pick_can starts (~1.7 s).
   - {t: 1.0, intention: pointing_can, hold_s: 1.0}
-  # 2. Interruption: the human hands a plate while the can is being picked, and holds it long
-  #    enough (2 s > 1.2 s) to interrupt. pick_can is interrupted (~4.1 s); its reverse
-  #    place_can puts the can back (~4.1-7.6 s, [empty, empty] again); then
-  #    get_plate_from_human runs (~7.6-11.7 s) -> [plate, empty].
-  - {t: 3.0, intention: handing_plate, hold_s: 2.0}
-  # 3. Washing: brush_with_sponge needs [plate, sponge], so the resolver inserts pick_sponge
-  #    (~14.7-21.7 s) -> [plate, sponge]; brushing starts ~21.7 s and ends by its 10 s timeout,
-  #    plus the time the safety guard paused it (events 4 and 5): ~34 s.
-  - {t: 14.0, intention: washing, hold_s: 1.5}
-  # 4. Safety: a human hand inside 0.10 m for 1.5 s while brushing; the task tree pauses (the
+  # 2. Interruption: the human waves while the can is being picked, long enough (> 1.2 s) to
+  #    interrupt. Waving needs an empty right hand: pick_can is interrupted (~4.1 s), its
+  #    reverse place_can puts the can back (~4.1-7.6 s, [empty, empty] again), then wave runs
+  #    while the human still waves (~7.6-9.7 s).
+  - {t: 3.0, intention: waving, hold_s: 6.0}
+  # 3. Point at a plate on the table: pick_plate_from_table lifts it with both hands
+  #    (~12.7-21.9 s) -> [plate, empty].
+  - {t: 12.0, intention: pointing_plate, hold_s: 1.0}
+  # 4. Palm up: handover_plate holds the plate out (~24.7-29.7 s) and the human takes it
+  #    -> [empty, empty].
+  - {t: 24.0, intention: palmup, hold_s: 1.0}
+  - {t: 24.0, take: plate, within_s: 12}
+  # 5. The human hands the plate back: get_plate_from_human (~32.7-37 s) -> [plate, empty].
+  - {t: 32.0, intention: handing_plate, hold_s: 1.0}
+  # 6. Washing: brush_with_sponge needs [plate, sponge], so the resolver inserts pick_sponge
+  #    (~40.7-48 s) -> [plate, sponge]; brushing starts ~48-50 s and ends by its 10 s timeout,
+  #    plus the time the safety guard paused it (events 7 and 8): ~60-63 s.
+  - {t: 40.0, intention: washing, hold_s: 1.5}
+  # 7. Safety: a human hand inside 0.10 m for 1.5 s while brushing; the task tree pauses (the
   #    timeout does not count) and resumes 5 ticks after the hand has left.
-  - {t: 24.0, hand_near_s: 1.5}
-  # 5. Safety: no human observation for 0.5 s (unsafe after 3 ticks), again while brushing.
-  - {t: 28.0, perception_lost_s: 0.5}
-  # 6. Point at the table with the sponge in the right hand: place_sponge (~38.7-43.5 s)
+  - {t: 53.0, hand_near_s: 1.5}
+  # 8. Safety: no human observation for 0.5 s (unsafe after 3 ticks), again while brushing.
+  - {t: 57.0, perception_lost_s: 0.5}
+  # 9. Point at the table with the sponge in the right hand: place_sponge (~66.7-71.4 s)
   #    -> [plate, empty].
-  - {t: 38.0, intention: pointing_table, hold_s: 1.0}
-  # 7. Palm up: handover_plate (~46.7-51.7 s) -> [empty, empty].
-  - {t: 46.0, intention: palmup, hold_s: 1.0}
-  # 8. Cheers needs the can: the resolver inserts pick_can (~54.7-59.3 s) -> [empty, can];
-  #    the human keeps raising the bottle (8 s) so that cheers still has a gesture to mirror
-  #    (~59.3-62.7 s).
-  - {t: 54.0, intention: cheers, hold_s: 8.0}
-  # 9. Point at the table with the can: place_can starts (~66.7 s; it would end at ~70.2 s)...
   - {t: 66.0, intention: pointing_table, hold_s: 1.0}
-  # 10. ...and the human crosses the arms (cancel, 1.5 s): place_can is interrupted (~68.7 s)
-  #     and its reverse pick_can grasps the can again (~68.7-73.2 s); the plan is dropped
+  # 10. Point at the plate stack: place_plate_to_stack (~74.7-81.7 s) -> [empty, empty].
+  - {t: 74.0, intention: pointing_plates, hold_s: 1.0}
+  # 11. Cheers needs the can: the resolver inserts pick_can (~85.7-91.3 s) -> [empty, can];
+  #     the human keeps raising the bottle (10 s) so that cheers still has a gesture to mirror
+  #     (~91.3-95.7 s).
+  - {t: 85.0, intention: cheers, hold_s: 10.0}
+  # 12. Point at the table with the can: place_can starts (~98.7 s; it would end at ~102 s)...
+  - {t: 98.0, intention: pointing_table, hold_s: 1.0}
+  # 13. ...and the human crosses the arms (cancel, 1.5 s): place_can is interrupted (~100.7 s)
+  #     and its reverse pick_can grasps the can again (~100.7-105.3 s); the plan is dropped
   #     -> [empty, can].
-  - {t: 68.0, intention: cancel, hold_s: 1.5}
-  # 11. Waving needs an empty right hand: the resolver inserts place_can (~76.7-80.2 s) ->
-  #     [empty, empty]; the human keeps waving (7 s), wave runs ~80.2-83.7 s.
-  - {t: 76.0, intention: waving, hold_s: 7.0}
-  # 12.-15. The other expressive motions, each mirrored while the human performs it.
-  - {t: 86.0, intention: shaking_hand, hold_s: 3.5}      # shake_hands ~86.7-90.2 s
-  - {t: 92.0, intention: taking_photo, hold_s: 3.5}      # take_photo ~92.7-96.2 s
-  - {t: 98.0, intention: thumbup, hold_s: 3.5}           # thumb_up ~98.7-102.2 s
-  - {t: 104.0, intention: spreading_hands, hold_s: 3.5}  # spread_hands ~104.7-108.2 s
-  # 16. Point at a plate on the table: pick_plate_from_table (~110.7-119.9 s) -> [plate, empty].
-  - {t: 110.0, intention: pointing_plate, hold_s: 1.0}
-  # 17. Point at the plate stack: place_plate_to_stack (~122.7-129.7 s) -> [empty, empty].
-  - {t: 122.0, intention: pointing_plates, hold_s: 1.0}
-  # 18. Point at the tissue box: pick_tissue pulls a tissue and gives it (~132.7-140.8 s).
-  - {t: 132.0, intention: pointing_tissuebox, hold_s: 1.0}
-  # 19. Point at the sponge: pick_sponge as a target this time (~143.7-150.7 s) -> [empty, sponge].
-  - {t: 143.0, intention: pointing_sponge, hold_s: 1.0}
-  # 20. Point at the table: place_sponge (~153.7-158.4 s) -> [empty, empty].
-  - {t: 153.0, intention: pointing_table, hold_s: 1.0}
+  - {t: 100.0, intention: cancel, hold_s: 1.5}
+  # 14. Waving again: the resolver inserts place_can (~109.7-113.2 s) -> [empty, empty]; the
+  #     human keeps waving (8 s), wave runs ~113.2-117.7 s.
+  - {t: 109.0, intention: waving, hold_s: 8.0}
+  # 15.-18. The other expressive motions, each mirrored while the human performs it.
+  - {t: 120.0, intention: shaking_hand, hold_s: 3.5}     # shake_hands ~120.7-124.2 s
+  - {t: 126.0, intention: taking_photo, hold_s: 3.5}     # take_photo ~126.7-130.2 s
+  - {t: 132.0, intention: thumbup, hold_s: 3.5}          # thumb_up ~132.7-136.2 s
+  - {t: 138.0, intention: spreading_hands, hold_s: 3.5}  # spread_hands ~138.7-142.2 s
+  # 19. Point at the tissue box: pick_tissue pulls a tissue and holds it out (~144.7-153 s);
+  #     the human takes it.
+  - {t: 144.0, intention: pointing_tissuebox, hold_s: 1.0}
+  - {t: 144.0, take: tissue, within_s: 15}
+  # 20. Point at the sponge: pick_sponge as a target this time (~156.7-164 s) -> [empty, sponge].
+  - {t: 156.0, intention: pointing_sponge, hold_s: 1.0}
+  # 21. Point at the table: place_sponge (~167.7-172.4 s) -> [empty, empty].
+  - {t: 167.0, intention: pointing_table, hold_s: 1.0}
 expect:
   skills:
     - pick_can                  # 1, interrupted by 2
     - place_can                 # 2, reverse of pick_can
-    - get_plate_from_human      # 2
-    - pick_sponge               # 3, prerequisite
-    - brush_with_sponge         # 3, ends by timeout
-    - place_sponge              # 6
-    - handover_plate            # 7
-    - pick_can                  # 8, prerequisite
-    - cheers                    # 8
-    - place_can                 # 9, interrupted by the cancel
-    - pick_can                  # 10, reverse of place_can
-    - place_can                 # 11, prerequisite
-    - wave                      # 11
-    - shake_hands               # 12
-    - take_photo                # 13
-    - thumb_up                  # 14
-    - spread_hands              # 15
-    - pick_plate_from_table     # 16
-    - place_plate_to_stack      # 17
-    - pick_tissue               # 18
-    - pick_sponge               # 19
-    - place_sponge              # 20
+    - wave                      # 2
+    - pick_plate_from_table     # 3
+    - handover_plate            # 4
+    - get_plate_from_human      # 5
+    - pick_sponge               # 6, prerequisite
+    - brush_with_sponge         # 6, ends by timeout
+    - place_sponge              # 9
+    - place_plate_to_stack      # 10
+    - pick_can                  # 11, prerequisite
+    - cheers                    # 11
+    - place_can                 # 12, interrupted by the cancel
+    - pick_can                  # 13, reverse of place_can
+    - place_can                 # 14, prerequisite
+    - wave                      # 14
+    - shake_hands               # 15
+    - take_photo                # 16
+    - thumb_up                  # 17
+    - spread_hands              # 18
+    - pick_tissue               # 19
+    - pick_sponge               # 20
+    - place_sponge              # 21
   results:                      # the result of each skill's last run
     pick_can: success
     place_can: success

@@ -37,6 +37,7 @@ timeline:
   #    (~33.0 s), its reverse pick_stamp grasps the stamp again (~33.0-37.1 s) -> [empty, stamp];
   #    then pick_book (left hand, the right may hold the stamp) runs ~37.1-47 s.
   - {t: 32.0, intention: pointing_book, hold_s: 2.0}
+  - {t: 32.0, take: book, within_s: 15}        # the human takes the book held out to it
   # 8. Safety: no human observation for 0.5 s (unsafe after 3 ticks) while the book is handed.
   - {t: 40.0, perception_lost_s: 0.5}
   # 9. The human lies down: toggle_lamp switches the lamp off (~50.7-55 s).
@@ -53,6 +54,7 @@ timeline:
   - {t: 70.0, intention: cancel, hold_s: 1.5}
   # 13. Point at the rack again: handover_cap (~80.7-88 s) -> cap: human.
   - {t: 80.0, intention: pointing_cap, hold_s: 1.0}
+  - {t: 80.0, take: cap, within_s: 12}         # and takes the cap back
   # 14. The human sits up: toggle_lamp switches the lamp on again (~91.7-96 s).
   - {t: 91.0, intention: sit_up, hold_s: 1.0}
   # 15.-18. The expressive motions, each mirrored while the human performs it.

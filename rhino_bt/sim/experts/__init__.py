@@ -3,15 +3,16 @@
 :class:`ExpertPolicies` is a :class:`rhino_bt.policies.base.PolicyFactory`:
 
 - a manipulation skill gets its scripted expert from
-  :data:`EXPERTS`, merged from the registries of ``manipulation`` (can, sponge, stamp), ``dining``
-  and ``office`` (inverse kinematics on the simulator's
+  :data:`EXPERTS`, merged from the registries of ``manipulation`` (can, sponge, stamp), ``dining``,
+  ``office`` and ``book`` (pick_book) (inverse kinematics on the simulator's
   object poses, smooth joint-space phases, the grasp constraint of :mod:`rhino_bt.sim.grasp`);
   a manipulation skill **without an expert yet** falls back to the reach *stand-in*
   :class:`rhino_bt.sim.standin.ReachStandInPolicy` (it grasps nothing), with a logging warning
   once per skill;
 - a motion gets ``rhino_bt.sim.experts.motions.motion_expert(skill, world, kinematics, profile,
   human)``;
-- idle gets :class:`rhino_bt.policies.standin.IdlePolicy`; ``return_policy`` the
+- idle gets :class:`rhino_bt.sim.experts.base.ClearingIdle` (the idle pose, reached without
+  sweeping the table); ``return_policy`` the
   :class:`rhino_bt.policies.standin.ReturnToStartPolicy`.
 
 :func:`~rhino_bt.sim.experts.setup.prepare_start` and
@@ -24,17 +25,22 @@ import logging
 from typing import Any
 
 from rhino_bt.policies.base import Policy
-from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy
+from rhino_bt.policies.standin import ForcedOutcomes, ReturnToStartPolicy
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill, SkillKind
-from rhino_bt.sim.experts import dining, manipulation, office
-from rhino_bt.sim.experts.base import ScriptedExpert
+from rhino_bt.sim.experts import book, dining, manipulation, office
+from rhino_bt.sim.experts.base import ClearingIdle, ScriptedExpert
 from rhino_bt.sim.experts.motions import motion_expert
 from rhino_bt.sim.standin import ReachStandInPolicy
 from rhino_bt.sim.world import World
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {**manipulation.EXPERTS, **dining.EXPERTS, **office.EXPERTS}
+EXPERTS: dict[str, type[ScriptedExpert]] = {
+    **manipulation.EXPERTS,
+    **dining.EXPERTS,
+    **office.EXPERTS,
+    **book.EXPERTS,
+}
 """Skill -> its expert, for every skill whose expert works (the modules' registries merged)."""
 
 log = logging.getLogger(__name__)
@@ -73,7 +79,7 @@ class ExpertPolicies:
     def policy_for(self, skill: Skill) -> Policy:
         """The policy that runs ``skill``."""
         if skill.kind is SkillKind.IDLE:
-            return IdlePolicy(self.profile)
+            return ClearingIdle(self.world, self.kinematics, self.profile, skill.name, self.human)
         if skill.kind is SkillKind.MOTION:
             policy: Policy = motion_expert(skill.name, self.world, self.kinematics, self.profile, self.human)
             return policy

@@ -23,6 +23,7 @@ goes on from where it stopped (``freeze``).
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -49,6 +50,10 @@ HAND_PINCH = np.array([1.1, 0.45, 1.3, 1.3, 0.3, 0.3])
 HAND_OPEN = np.zeros(6)
 RAISE_Z = 1.12
 """A hand below this height (m, world) is lifted over the table edge first."""
+TRANSIT_Z = 1.24
+"""A hand that must cross the table goes up to this height (m, world) first (:meth:`ScriptedExpert.transit_phases`)."""
+TRANSIT_FAR_M = 0.12
+"""A goal this far away horizontally (m) is a crossing."""
 IK_TOL_M = 0.01
 """An IK solution this close to its target (m) is taken without trying other seeds."""
 _IK_SEEDS = (
@@ -83,6 +88,9 @@ class Phase:
     hold_s: float = 0.0
     early: bool = False
     """End the phase as soon as ``until`` holds, even mid-move."""
+    offer: str | None = None
+    """Once the move is done, the robot holds this object out to the human
+    (:meth:`rhino_bt.sim.world.World.offer`, every tick until the phase ends)."""
 
 
 @dataclass
@@ -127,6 +135,8 @@ class ScriptedExpert:
     expected_phases = 6
     """How many phases the plan has (the progress scale)."""
     arms: tuple[str, ...] = ("right",)
+    handed: str = ""
+    """The object this skill hands to the human (hand-overs; empty otherwise)."""
 
     def __init__(
         self, world: World, kinematics: H1Kinematics, profile: RobotProfile, skill_name: str, human: Any = None
@@ -136,7 +146,7 @@ class ScriptedExpert:
         self.profile = profile
         self.skill_name = skill_name
         self.human = human
-        self.check = SUCCESS_CHECKS[skill_name]
+        self.check = SUCCESS_CHECKS.get(skill_name)
         self.pelvis = np.asarray(world.data.xpos[world.model.body("pelvis").id]).copy()
         self.reactions: list[Reaction] = []
         self.reacting: str | None = None
@@ -222,7 +232,7 @@ class ScriptedExpert:
 
     def success(self) -> bool:
         """The skill's success check now."""
-        return self.start is not None and bool(self.check(self.world, self.start))
+        return self.start is not None and self.check is not None and bool(self.check(self.world, self.start))
 
     def raise_phases(self, q: np.ndarray, sides: tuple[str, ...]) -> Iterator[Phase]:
         """Lift each hand that hangs below the table level over the table edge first
@@ -232,6 +242,16 @@ class ScriptedExpert:
                 y = 0.25 if side == "left" else -0.25
                 q = self.reach(q, side, np.array([0.18, y, RAISE_Z + 0.05]))
                 yield Phase(f"raise_{side}", q, min_s=0.6)
+
+    def transit_phases(self, q: np.ndarray, side: str, goal: np.ndarray) -> Iterator[Phase]:
+        """Go straight up to :data:`TRANSIT_Z` before a crossing of the table to the world ``goal``:
+        a joint-space move between two low points sags through whatever stands between them (a
+        skill may start where the last one left the hand, next to another object)."""
+        palm = self.palm_of(q, side)
+        far = float(np.linalg.norm(palm[:2] - np.asarray(goal)[:2])) > TRANSIT_FAR_M
+        if far and palm[2] < TRANSIT_Z - 0.02:
+            q = self.reach(q, side, np.array([palm[0] - 0.03, palm[1], TRANSIT_Z]))
+            yield Phase(f"rise_{side}", q, min_s=0.5, speed=0.2)
 
     def obj_dof(self, name: str) -> slice:
         """The ``qvel`` slice of a free object's joint."""
@@ -244,6 +264,10 @@ class ScriptedExpert:
         lifted = self.obj(name)[2] > self.world.objects[name].base_z + 0.08
         still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof(name)][:3])) < 0.02
         return bool((self.world.holder_of(name) or "").startswith("human") and lifted and still)
+
+    def taken(self) -> bool:
+        """A human hand holds the object this skill hands over (:attr:`handed`)."""
+        return bool(self.handed) and (self.world.holder_of(self.handed) or "").startswith("human")
 
     def plan(self) -> Iterator[Phase]:
         """The skill's phases (overridden by each expert)."""
@@ -326,6 +350,8 @@ class ScriptedExpert:
             s = 1.0 if run.duration <= 0 else min(1.0, (t - run.t0) / run.duration)
             w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
             self._cmd = run.start_q + w * (run.phase.target - run.start_q)
+            if run.phase.offer is not None and s >= 1.0 and self._reaction is None:
+                self.world.offer(run.phase.offer)
             after = t - run.t0 - run.duration
             early = run.phase.early and run.phase.until is not None and run.phase.until()
             if early and self._reaction is None:
@@ -385,3 +411,39 @@ def solve_arm(
         if cost < tol:
             break
     return best, best_cost
+
+
+class ClearingIdle(ScriptedExpert):
+    """Idle in the simulation (rule 9), reached without sweeping the table.
+
+    The idle pose hangs the forearms down beside the table; a straight joint-space move there
+    from a hand over the table (where the last skill or motion left it) swings the fingers down
+    through whatever stands at the table's front edge. So, first, each hand over the table goes
+    up to :data:`TRANSIT_Z` and back toward the body (``clear_<side>``); then the joints go to
+    the profile's idle pose for what the hands hold, and stay there. No progress: idle never ends.
+    """
+
+    arms = ("left", "right")
+    expected_phases = 1
+    over_table_x = 0.15
+    """A palm further forward than this (m, world x) is over the table."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._occupancy: dict[str, str] = {}
+
+    def plan(self) -> Iterator[Phase]:
+        q = self.q()
+        for side in self.arms:
+            palm = self.palm_of(q, side)
+            if palm[0] > self.over_table_x and palm[2] > RAISE_Z - 0.2:
+                q = self.reach(q, side, np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)]))
+                yield Phase(f"clear_{side}", q, min_s=0.5, speed=0.3)
+        rest = self.profile.idle_pose(self._occupancy)
+        yield Phase("rest", rest, min_s=0.6, speed=0.3, until=lambda: False, wait_s=math.inf)
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        """The phases; the idle pose follows what the hands hold."""
+        self._occupancy = dict(inputs.occupancy)
+        out = super().step(inputs)
+        return PolicyOutput(out.q, None)

@@ -34,7 +34,7 @@ class PickPlateFromTable(ScriptedExpert):
     """pick_plate_from_table: both hands over the plate's left and right rims, fingertips pressed on
     it, close, lift together; the right hand lets go and moves away (the plate ends in the left).
 
-    Usually only the left hand's weld engages (the right hand lifts alongside); the skill
+    Only the left hand closes and its weld engages (the right hand, open, lifts alongside); the skill
     succeeds during the lift, once the plate is 3 cm up at the left palm.
     """
 
@@ -53,19 +53,26 @@ class PickPlateFromTable(ScriptedExpert):
             q = phase.target
             yield phase
         for side, sy in (("left", 1.0), ("right", -1.0)):
+            for phase in self.transit_phases(q, side, np.array([p[0], p[1] + sy * self.rim_in, top])):
+                q = phase.target
+                yield phase
+        for side, sy in (("left", 1.0), ("right", -1.0)):
             q = self.reach(q, side, np.array([p[0], p[1] + sy * self.rim_in, top + 0.17]))
         yield Phase("above", q, min_s=0.8)
         for side, sy in (("left", 1.0), ("right", -1.0)):
             q = self.reach(q, side, np.array([p[0], p[1] + sy * self.rim_in, top + self.press_z]))
         yield Phase("down", q, min_s=0.8, speed=0.1)
-        q = self.hand(self.hand(q, "left", HAND_CLOSED), "right", HAND_CLOSED)
+        # the right hand steadies the rim, open: closed, it would grab whatever else it touches
+        # (the can beside the plate, in some layouts)
+        q = self.hand(q, "left", HAND_CLOSED)
         yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8)
         for side in ("left", "right"):
             q = self.reach(q, side, self.world.palm_pos(side) + _UP * 0.12)
         yield Phase("lift", q, min_s=1.0, speed=0.12)
         q = self.hand(q, "right", HAND_OPEN)
         yield Phase("let_go", q, min_s=0.4, speed=1.0, hold_s=0.2)
-        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.05, -0.05, 0.05]))
+        # up and back, not sideways: the can may stand beside the plate
+        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.06, 0.0, 0.08]))
         yield Phase("right_away", q, min_s=0.6, until=self.success, wait_s=1.0)
 
 
@@ -151,8 +158,10 @@ class GetPlateFromHuman(ScriptedExpert):
         p = self.obj("plate")
         top = p[2] + PLATE_HALF_H
         q = self.look(q, p)
-        grip = np.array([p[0], p[1] + self.rim_in, top + self.press_z])
-        q = self.reach(q, "left", grip + np.array([-0.05, 0.04, 0.10]))
+        # the rim on the robot's midline side, away from the human's fingers (the human holds the
+        # plate by its far rim): the wrist stays outside the safety distance
+        grip = np.array([p[0], p[1] - self.rim_in, top + self.press_z])
+        q = self.reach(q, "left", grip + np.array([-0.05, -0.04, 0.10]))
         yield Phase("above", q, min_s=0.8)
         q = self.reach(q, "left", grip + _UP * 0.03)
         yield Phase("over", q, min_s=0.6, speed=0.12)
@@ -163,7 +172,8 @@ class GetPlateFromHuman(ScriptedExpert):
         yield Phase(
             "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("plate") == "robot_left", wait_s=1.5
         )
-        q = carry_reach(self, q, "left", "plate", np.array([0.32, 0.10, p[2] + 0.02]), level=0.3)
+        # back over the plate's own place in front of the robot, clear of the tissue box beside it
+        q = carry_reach(self, q, "left", "plate", np.array([0.32, 0.02, p[2] + 0.02]), level=0.3)
         yield Phase("back", q, min_s=1.0, speed=0.12, until=self.success, wait_s=1.0)
 
 
@@ -177,9 +187,7 @@ class HandoverPlate(ScriptedExpert):
     give_at = np.array([0.42, 0.06, 1.16])
     """Where the plate's centre is held out (world, m): near the handing gesture's meeting point."""
 
-    def taken(self) -> bool:
-        """A human hand holds the plate."""
-        return (self.world.holder_of("plate") or "").startswith("human")
+    handed = "plate"
 
     def plan(self) -> Iterator[Phase]:
         plate = self.obj("plate")
@@ -188,7 +196,7 @@ class HandoverPlate(ScriptedExpert):
         yield Phase("lift", q, min_s=0.6, speed=0.15)
         q = carry_reach(self, q, "left", "plate", self.give_at, level=0.3)
         yield Phase("offer", q, min_s=1.0, speed=0.15)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
         if not self.taken():
             return  # nobody takes it: keep holding the plate
         q = self.hand(q, "left", HAND_OPEN)
@@ -209,9 +217,7 @@ class PickTissue(ScriptedExpert):
     give_at = np.array([0.40, 0.10, 1.20])
     """Where the tissue is held out (world, m)."""
 
-    def taken(self) -> bool:
-        """A human hand holds the tissue."""
-        return (self.world.holder_of("tissue") or "").startswith("human")
+    handed = "tissue"
 
     def plan(self) -> Iterator[Phase]:
         p = self.obj("tissue")
@@ -234,7 +240,7 @@ class PickTissue(ScriptedExpert):
         q = self.look(q, self.give_at)
         q = carry_reach(self, q, "left", "tissue", self.give_at)
         yield Phase("offer", q, min_s=1.0, speed=0.15)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
         if not self.taken():
             return
         q = self.hand(q, "left", HAND_OPEN)

@@ -24,7 +24,8 @@ _UPRIGHT_OK = 2e-5
 
 
 class PickExpert(ScriptedExpert):
-    """Pick an object from the table with one hand: above, down beside it, close, lift.
+    """Pick an object from the table with one hand: above, down beside it, close, lift (only the
+    lift when the hand already holds it: the reverse of a place interrupted before the release).
 
     Reaction ``human_took_<object>``: when a human hand holds the object, withdraw to the start
     pose with the hand open; when the object lies free on the table again, pick it again.
@@ -61,11 +62,18 @@ class PickExpert(ScriptedExpert):
 
     def plan(self) -> Iterator[Phase]:
         side, name = self.side, self.obj_name
+        if self.holds(side, name):  # a reverse of an interrupted place: the hand never let go
+            q = self.reach(self.q(), side, self.world.palm_pos(side) + _UP * self.lift_m)
+            yield Phase("lift", q, min_s=0.8, speed=0.15, until=self.success, wait_s=1.0)
+            return
         g = self.grasp_point()
         # approach from above and from the outside (away from the body's midline)
         out = np.array([-0.04, -0.06 if side == "right" else 0.06, 0.0])
         q = self.look(self.hand(self.q(), side, HAND_OPEN), g)
         for phase in self.raise_phases(q, (side,)):
+            q = phase.target
+            yield phase
+        for phase in self.transit_phases(q, side, g):
             q = phase.target
             yield phase
         q = self.reach(q, side, g + out + _UP * self.hover_m)
@@ -81,7 +89,9 @@ class PickExpert(ScriptedExpert):
 
 
 class PlaceExpert(ScriptedExpert):
-    """Put a held object down on the table at its layout place: over it, down, open, up."""
+    """Put a held object down on the table at its layout place: over it, down, open, up (only
+    up and back, the hand open, when the hand holds nothing: the reverse of a pick interrupted
+    before the grasp, whose object still stands where it was)."""
 
     obj_name = "can"
     side = "right"
@@ -98,9 +108,17 @@ class PlaceExpert(ScriptedExpert):
 
     def plan(self) -> Iterator[Phase]:
         side, name = self.side, self.obj_name
+        if not self.holds(side, name):  # a reverse of a pick interrupted before the grasp
+            q = self.hand(self.q(), side, HAND_OPEN)
+            q = self.reach(q, side, self.world.palm_pos(side) + np.array([-0.06, 0.0, 0.10]))
+            yield Phase("clear", q, min_s=0.6, until=self.success, wait_s=1.0)
+            return
         offset = self.world.palm_pos(side) - self.obj(name)  # palm relative to the object
         spot = self.spot()
         q = self.look(self.q(), spot)
+        for phase in self.transit_phases(q, side, spot + offset):
+            q = phase.target
+            yield phase
         q = self.reach(q, side, spot + offset + _UP * 0.10)
         yield Phase("over", q, min_s=0.8)
         q = self.reach(q, side, spot + offset + _UP * 0.005)

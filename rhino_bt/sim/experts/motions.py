@@ -5,10 +5,14 @@ in the world: they answer the human, and end when the human stops (the skill lea
 their progress is None). These experts stand in for the paper's diffusion model and give the
 demonstrations it is trained on:
 
-- ``shake_hands``: the right palm goes to the human's extended hand *where it is*: every tick a
+- ``shake_hands``: the right hand goes to the human's extended hand *where it is*: every tick a
   damped-least-squares IK (:func:`rhino_bt.sim.standin.solve_reach`) toward the palm centre of
-  the human hand nearest the robot (mean of its wrist and middle fingertip), fingers closing as
-  the hands meet.
+  the human hand nearest the robot (mean of its wrist and middle fingertip), held back along the
+  line from the robot's shoulder so that the robot's wrist (its last safety key point) stays
+  :data:`SHAKE_CLEAR_M` from every point of the human's hands: the safety supervisor stays on
+  during a handshake (paper: its aid matters most in close-contact skills) and never pauses it,
+  while the robot's fingers, which reach 0.15-0.2 m beyond the wrist and are no key points,
+  close around the human's fingers as the hands meet.
 - ``wave``: the right hand up beside the head, swinging sideways in the human's rhythm: the
   human's waving wrist (the one that moves most) over the last second is fitted by a sinusoid
   (frequency grid 0.6-3 Hz, least squares), and the robot's oscillator runs at that frequency,
@@ -38,6 +42,7 @@ import numpy as np
 
 from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, PolicyInput, PolicyOutput
+from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill
@@ -81,6 +86,13 @@ _IK_SEEDS = (
 )
 """Left-arm seed poses of the multi-seed IK (mirrored for the right arm)."""
 
+SHAKE_CLEAR_M = 0.13
+"""The handshake keeps the robot's wrist key point this far from every human hand point (m): the
+scenarios' safety ``threshold_m`` (0.10) with room for the human's shaking and the arm's lag."""
+
+SHAKE_PASSES = 3
+"""Corrections of the handshake's hold-back per tick (the IK's wrist is checked after each)."""
+
 CHEERS_SHORT_M = 0.06
 """The can hand stops this far short of the bottle (toward the robot)."""
 
@@ -100,6 +112,9 @@ _SPREAD = np.zeros(6)
 _V_SIGN = np.array([1.0, 0.5, 0.0, 0.0, 1.6, 1.6])
 _THUMB_UP = np.array([0.0, 0.0, 1.6, 1.6, 1.6, 1.6])
 _GRIP = np.array([0.6, 0.3, 0.8, 0.8, 0.8, 0.8])
+
+_RIGHT_SHOULDER = KEY_POINT_NAMES.index("right_kp_shoulder_pitch")
+_RIGHT_WRIST = KEY_POINT_NAMES.index("right_kp_wrist")
 
 _DEFAULT_LOOK = np.array([1.0, 0.0, 0.45])
 """Where the head looks without a human (pelvis frame): across the table at face height."""
@@ -326,12 +341,24 @@ class MotionExpert:
         if points is None:
             return self._look(q, None)
         hand = int(np.argmin([points[0, 0], points[5, 0]]))
-        target = palm_centre(points, hand)
-        q = self._reach(q, "right", target)
-        gap = float(np.linalg.norm(self.world.palm_pos("right") - self.view.pelvis - target))
-        grip = float(np.clip((0.15 - gap) / 0.08, 0.0, 1.0))
+        centre = palm_centre(points, hand)
+        shoulder = self.kinematics.key_points(q)[_RIGHT_SHOULDER]
+        away = shoulder - centre
+        away /= max(float(np.linalg.norm(away)), 1e-6)
+        back = 0.0
+        start = q
+        for _ in range(SHAKE_PASSES):  # hold the palm target back until the wrist clears the hand
+            q = self._reach(start.copy(), "right", centre + back * away)
+            wrist = self.kinematics.key_points(q)[_RIGHT_WRIST]
+            short = SHAKE_CLEAR_M - float(np.min(np.linalg.norm(points - wrist, axis=1)))
+            if short <= 0.0:
+                break
+            back += short
+        # the fingers close as the palm comes to its held-back target, around the human's fingers
+        gap = float(np.linalg.norm(self.world.palm_pos("right") - self.view.pelvis - (centre + back * away)))
+        grip = float(np.clip((0.10 - gap) / 0.07, 0.0, 1.0))
         self._set_hand(q, "right", _OPEN + grip * (_GRIP - _OPEN))
-        return self._look(q, target)
+        return self._look(q, centre)
 
     def _wave(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
         q = self._base()

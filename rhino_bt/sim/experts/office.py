@@ -1,4 +1,4 @@
-"""Scripted experts for the office scenario's cap, book, lamp skills.
+"""Scripted experts for the office scenario's cap and lamp skills.
 
 Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered in
 :data:`EXPERTS`; skills not registered here run the reach stand-in until their expert works.
@@ -18,7 +18,7 @@ Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered i
   works (10/10 layouts) once its prerequisite settle_cap is run with settle_cap's human part;
   ``prepare_start`` runs prerequisites with the idle human, so the cap is never offered and the
   episode is never prepared.
-- ``pick_book``: no expert yet (the reach stand-in).
+- ``pick_book`` has its own module, :mod:`rhino_bt.sim.experts.book`.
 """
 
 from __future__ import annotations
@@ -203,9 +203,7 @@ class HandoverCap(_CapExpert):
     give_at = np.array([0.48, -0.10, 1.20])
     """Where the cap's origin (its bottom centre) is held out (world, m)."""
 
-    def taken(self) -> bool:
-        """A human hand holds the cap."""
-        return (self.world.holder_of("cap") or "").startswith("human")
+    handed = "cap"
 
     def plan(self) -> Iterator[Phase]:
         q = self.look(self.hand(self.q(), "right", HAND_OPEN), self.obj("cap"))
@@ -222,7 +220,7 @@ class HandoverCap(_CapExpert):
         q = self.look(q, self.give_at)
         q = carry_reach(self, q, "right", "cap", self.give_at, level=0.3)
         yield Phase("offer", q, min_s=1.0, speed=0.15)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
         if not self.taken():
             return  # nobody takes it: keep holding the cap
         q = self.hand(q, "right", HAND_OPEN)

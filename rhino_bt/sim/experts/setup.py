@@ -19,17 +19,16 @@
   ``EpisodeResult.reactions`` is the expert's reaction log (sim times, ``start`` / ``end``),
   ``EpisodeResult.t0`` the sim time at which the skill started.
 - A hand-over skill (:data:`HUMAN_SCRIPTS`: get_plate_from_human, handover_plate, pick_tissue,
-  settle_cap, handover_cap) gets its human part the same way (:func:`skill_human`): its own
-  timeline (played before any ``timeline`` given), what the human holds at the start (the plate
-  or cap it offers), and where a ``hand_near`` reach goes (the object the robot holds out). A
-  prerequisite with a human part (settle_cap before handover_cap) gets it too.
+  settle_cap, handover_cap, pick_book) gets its human part the same way (:func:`skill_human`): its own
+  timeline (played before any ``timeline`` given): what the human holds at the start (the plate
+  or cap it offers) and the ``take`` of what the robot holds out. A prerequisite with a human
+  part (settle_cap before handover_cap) gets it too.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,12 +37,10 @@ from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.policies.base import Policy, PolicyInput
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-from rhino_bt.scenario import HandNearEvent, IntentionEvent, Scenario, Skill, TimelineEvent
+from rhino_bt.scenario import IntentionEvent, Scenario, Skill, TakeEvent, TimelineEvent
 from rhino_bt.sim.experts import dining, office
 from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import TIMESTEP, World, build_world
-
-SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
 
 PREREQUISITES: dict[str, tuple[str, ...]] = {
     "place_can": ("pick_can",),
@@ -68,30 +65,19 @@ class HumanSetup:
 
     timeline: Callable[[], list[TimelineEvent]]
     holding: Mapping[str, str] = field(default_factory=dict)
-    reach_to: str | None = None
-    """The object a ``hand_near`` reach goes to (its centre plus ``reach_offset``; frozen once a
-    human hand holds it), or None: the default robot point."""
-    near_hand: str = "left"
-    """The hand that reaches during ``hand_near`` events."""
-    reach_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Added to the object's centre (world, m): where the reaching fingertip goes."""
 
 
 HUMAN_SCRIPTS: dict[str, HumanSetup] = {
     "get_plate_from_human": HumanSetup(lambda: [IntentionEvent(0.0, "handing_plate", hold_s=6.0)], {"plate": "right"}),
-    "handover_plate": HumanSetup(
-        lambda: [HandNearEvent(2.0, 6.0)], reach_to="plate", near_hand="right", reach_offset=(-0.04, 0.0, 0.0)
-    ),
-    "pick_tissue": HumanSetup(
-        lambda: [HandNearEvent(8.5, 5.0)], reach_to="tissue", near_hand="right", reach_offset=(-0.04, 0.0, 0.0)
-    ),
+    "handover_plate": HumanSetup(lambda: [TakeEvent(0.0, "plate", within_s=15.0)]),
+    "pick_tissue": HumanSetup(lambda: [TakeEvent(0.0, "tissue", within_s=15.0)]),
     "settle_cap": HumanSetup(lambda: [IntentionEvent(0.0, "handing_cap", hold_s=6.0)], {"cap": "left"}),
-    "handover_cap": HumanSetup(
-        lambda: [HandNearEvent(7.0, 6.0)], reach_to="cap", near_hand="left", reach_offset=(-0.04, 0.0, 0.0)
-    ),
+    "handover_cap": HumanSetup(lambda: [TakeEvent(0.0, "cap", within_s=15.0)]),
+    "pick_book": HumanSetup(lambda: [TakeEvent(0.0, "book", within_s=15.0)]),
 }
 """Skill -> the human's part in it: :func:`run_episode` builds its ``LeaderHuman`` from this
-when the skill starts (the skill cannot succeed without the human, e.g. it offers the plate)."""
+when the skill starts (the skill cannot succeed without the human: it offers the plate, or
+takes what the robot hands over, the ``take`` events of a script)."""
 
 
 @dataclass(frozen=True)
@@ -123,11 +109,9 @@ def _scenario(scenario: Scenario | str) -> Scenario:
     if isinstance(scenario, Scenario):
         return scenario
     from rhino_bt.dsl import load_scenario
+    from rhino_bt.sim.evaluate import scenario_path
 
-    path = Path(scenario)
-    if not path.exists():
-        path = SCENARIO_DIR / f"{scenario}.yaml"
-    return load_scenario(path)
+    return load_scenario(scenario_path(scenario))
 
 
 def _observation(world: World) -> Observation:
@@ -246,31 +230,13 @@ def skill_human(
         base_pos=base_pos,
         holding=dict(setup.holding) if setup is not None else {},
         on_hold=world.hold,
-        robot_point_fn=None if setup is None else _reach_point(world, setup),
-        near_hand="left" if setup is None else setup.near_hand,
+        offered=world.offering,
+        holder_of=world.holder_of,
     )
     human.step(t0)
     if world.grasp is not None:
         world.grasp.human = human
     return human
-
-
-def _reach_point(world: World, setup: HumanSetup) -> Callable[[], np.ndarray] | None:
-    """The ``robot_point_fn`` of a :class:`HumanSetup`: its object's centre (plus the offset)
-    until a human hand holds the object, then where it was last (the reach does not chase the
-    object it carries)."""
-    name = setup.reach_to
-    if name is None:
-        return None
-    offset = np.asarray(setup.reach_offset, dtype=float)
-    last: list[np.ndarray] = []
-
-    def point() -> np.ndarray:
-        if not last or not (world.holder_of(name) or "").startswith("human"):
-            last[:] = [world.object_pos(name) + offset]
-        return last[0]
-
-    return point
 
 
 def run_episode(

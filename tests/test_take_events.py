@@ -1,0 +1,101 @@
+"""``take`` events: the script's human takes what the robot holds out, and only then."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pathlib import Path
+
+import pytest
+
+from rhino_bt.dsl import parse_script
+from rhino_bt.errors import ScenarioError
+from rhino_bt.scenario import TakeEvent
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scenarios" / "scripts"
+
+
+def script(world: str, events: str):  # type: ignore[no-untyped-def]
+    text = f"scenario: ../{world}.yaml\nduration_s: 20\ntimeline:\n{events}"
+    return parse_script(text, "t.yaml", SCRIPTS)
+
+
+def errors(world: str, events: str) -> str:
+    with pytest.raises(ScenarioError) as info:
+        script(world, events)
+    return "\n".join(str(d) for d in info.value.diagnostics)
+
+
+def test_dsl_accepts_take_events_with_a_default_wait() -> None:
+    s = script("dining", "  - {t: 3.0, take: plate, within_s: 6}\n  - {t: 9.0, take: tissue}\n")
+    assert s.timeline == (TakeEvent(3.0, "plate", 6.0), TakeEvent(9.0, "tissue", 10.0))
+
+
+def test_dsl_rejects_bad_take_events() -> None:
+    assert "the robot hands over no 'plat' (did you mean 'plate'?)" in errors("dining", "  - {t: 3.0, take: plat}\n")
+    assert "'cap' is in the office world" in errors("dining", "  - {t: 3.0, take: cap}\n")
+    assert "within_s" in errors("dining", "  - {t: 3.0, take: plate, within_s: 0}\n")
+    assert "within_s belongs to take events only" in errors(
+        "dining", "  - {t: 3.0, intention: palmup, within_s: 2}\n"
+    )
+
+
+def _world_with_plate_in_the_robots_hand():  # type: ignore[no-untyped-def]
+    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.world import build_world
+
+    person = Person.sample(0)
+    world = build_world("dining", seed=0, person=person)
+    world.set_object_pose("plate", (0.42, 0.06, 1.16))
+    world.hold("plate", "robot_left")
+    human = LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        [TakeEvent(0.5, "plate", within_s=5.0)],
+        "dining",
+        on_hold=world.hold,
+        offered=world.offering,
+        holder_of=world.holder_of,
+    )
+    return world, human
+
+
+def _right_index_tip(world) -> float:  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    tip = world.data.site_xpos[world.model.site("human_right_index_tip").id]
+    return float(np.linalg.norm(tip - world.object_pos("plate")))
+
+
+def test_the_human_reaches_only_while_the_robot_offers() -> None:
+    world, human = _world_with_plate_in_the_robots_hand()
+    far = []
+    for k in range(60):  # two seconds, no offer: the hand stays at rest
+        t = k / 30
+        world.data.time = t
+        human.step(t)
+        far.append(_right_index_tip(world))
+    assert min(far) > 0.3
+    near = []
+    for k in range(60, 120):  # the robot says it holds the plate out, every tick
+        t = k / 30
+        world.data.time = t
+        world.offer("plate")
+        human.step(t)
+        near.append(_right_index_tip(world))
+    assert min(near) < 0.08  # the fingertip at the plate, 4 cm past its centre
+
+
+def test_an_offer_lapses_when_no_longer_said() -> None:
+    world, _ = _world_with_plate_in_the_robots_hand()
+    world.data.time = 1.0
+    world.offer("plate")
+    assert world.offering("plate")
+    world.data.time = 1.2
+    assert not world.offering("plate")  # the skill stopped saying it
+    world.data.time = 1.0
+    world.hold("plate", "human_right")
+    assert not world.offering("plate")  # nobody offers what the human already holds
