@@ -54,6 +54,9 @@ TRANSIT_Z = 1.24
 """A hand that must cross the table goes up to this height (m, world) first (:meth:`ScriptedExpert.transit_phases`)."""
 TRANSIT_FAR_M = 0.12
 """A goal this far away horizontally (m) is a crossing."""
+RETRACT_X = 0.12
+"""A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
+back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
 IK_TOL_M = 0.01
 """An IK solution this close to its target (m) is taken without trying other seeds."""
 _IK_SEEDS = (
@@ -238,7 +241,13 @@ class ScriptedExpert:
         """Lift each hand that hangs below the table level over the table edge first
         (a joint-space line from the hanging arm to the table would go under the table)."""
         for side in sides:
-            if self.palm_of(q, side)[2] < RAISE_Z:
+            palm = self.palm_of(q, side)
+            if palm[2] < RAISE_Z and palm[0] > RETRACT_X:
+                # a hand stopped half-way at the table's edge (an interrupted move) would rise
+                # through the objects standing there
+                q = self.reach(q, side, np.array([RETRACT_X - 0.07, palm[1], palm[2]]))
+                yield Phase(f"retract_{side}", q, min_s=0.4, speed=0.3)
+            if palm[2] < RAISE_Z:
                 y = 0.25 if side == "left" else -0.25
                 q = self.reach(q, side, np.array([0.18, y, RAISE_Z + 0.05]))
                 yield Phase(f"raise_{side}", q, min_s=0.6)
@@ -252,6 +261,18 @@ class ScriptedExpert:
         if far and palm[2] < TRANSIT_Z - 0.02:
             q = self.reach(q, side, np.array([palm[0] - 0.03, palm[1], TRANSIT_Z]))
             yield Phase(f"rise_{side}", q, min_s=0.5, speed=0.2)
+
+    def palm_line(
+        self, q: np.ndarray, side: str, goal: np.ndarray, name: str, step_m: float = 0.06
+    ) -> Iterator[Phase]:
+        """Phases that take the ``side`` palm along the straight line to the world ``goal``, in
+        steps of about ``step_m`` (each solved from the last, so the arm follows the line where
+        one joint-space move would swing out; the move's first and last steps are slower)."""
+        start = self.palm_of(q, side)
+        steps = max(1, math.ceil(float(np.linalg.norm(np.asarray(goal) - start)) / step_m))
+        for i in range(1, steps + 1):
+            q = self.reach(q, side, start + (np.asarray(goal) - start) * i / steps)
+            yield Phase(f"{name}_{i}", q, min_s=0.15, speed=0.3)
 
     def obj_dof(self, name: str) -> slice:
         """The ``qvel`` slice of a free object's joint."""
@@ -419,7 +440,10 @@ class ClearingIdle(ScriptedExpert):
     The idle pose hangs the forearms down beside the table; a straight joint-space move there
     from a hand over the table (where the last skill or motion left it) swings the fingers down
     through whatever stands at the table's front edge. So, first, each hand over the table goes
-    up to :data:`TRANSIT_Z` and back toward the body (``clear_<side>``); then the joints go to
+    straight up to :data:`TRANSIT_Z` (``up_<side>``), then back toward the body
+    (``clear_<side>``); a hand still high or forward (a motion raises it over the shoulder) comes
+    down and back along a line to behind the table's edge (``tuck_<side>_<i>``, :meth:`palm_line`);
+    then the joints go to
     the profile's idle pose for what the hands hold, and stay there. No progress: idle never ends.
     """
 
@@ -436,9 +460,23 @@ class ClearingIdle(ScriptedExpert):
         q = self.q()
         for side in self.arms:
             palm = self.palm_of(q, side)
-            if palm[0] > self.over_table_x and palm[2] > RAISE_Z - 0.2:
+            over = palm[0] > self.over_table_x and palm[2] > RAISE_Z - 0.2
+            if over:
+                # straight up first: a held plate's rim reaches past the palm, and a move up and
+                # back at once drags it through what stands beside it
+                if palm[2] < TRANSIT_Z - 0.02:
+                    q = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
+                    yield Phase(f"up_{side}", q, min_s=0.4, speed=0.3)
                 q = self.reach(q, side, np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)]))
                 yield Phase(f"clear_{side}", q, min_s=0.5, speed=0.3)
+                palm = self.palm_of(q, side)
+            if palm[0] > RETRACT_X or palm[2] > RAISE_Z + 0.1:
+                # a raised hand (after a motion, or cleared high) swings out over the table's
+                # front on one joint-space move down: it comes down and back along a line instead
+                tuck = np.array([RETRACT_X - 0.07, palm[1], RAISE_Z + 0.05])
+                for phase in self.palm_line(q, side, tuck, f"tuck_{side}"):
+                    q = phase.target
+                    yield phase
         rest = self.profile.idle_pose(self._occupancy)
         yield Phase("rest", rest, min_s=0.6, speed=0.3, until=lambda: False, wait_s=math.inf)
 
@@ -447,3 +485,61 @@ class ClearingIdle(ScriptedExpert):
         self._occupancy = dict(inputs.occupancy)
         out = super().step(inputs)
         return PolicyOutput(out.q, None)
+
+
+def carry_reach(
+    expert: ScriptedExpert,
+    q: np.ndarray,
+    side: str,
+    name: str,
+    target: np.ndarray,
+    *,
+    level: float = 0.0,
+    iterations: int = 60,
+) -> np.ndarray:
+    """``q`` with the ``side`` arm solved to bring the held object ``name``'s centre to the world ``target``.
+
+    The object keeps its pose in the palm's frame (the grasp weld) and turns with the palm, so
+    this solves for the object's point itself: position-only inverse kinematics on the palm
+    first (:meth:`ScriptedExpert.reach`), then damped least squares on the arm's five joints
+    (numerical Jacobian of the forward kinematics) for the object's centre, and, with ``level``
+    > 0, for its z axis to point up (weight ``level`` m per unit of the axis' tilt).
+    """
+    w, prof = expert.world, expert.profile
+    rot = w.data.site_xmat[w.model.site(f"{side}_palm").id].reshape(3, 3)
+    rel = rot.T @ (expert.obj(name) - w.palm_pos(side))
+    zrel = rot.T @ w.data.xmat[w.objects[name].body_id].reshape(3, 3)[:, 2]
+    goal = np.asarray(target, dtype=float)
+    sl = prof.arm_group(side).slice
+    frame = f"{side}_palm"
+
+    def residual(qq: np.ndarray) -> np.ndarray:
+        f = expert.kinematics.link_frames(qq)[frame]
+        pos = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
+        res = pos - goal
+        if level > 0.0:
+            res = np.concatenate([res, level * (f[:3, :3] @ zrel)[:2]])
+        out: np.ndarray = res
+        return out
+
+    q = expert.reach(q, side, goal - rot @ rel)
+    best, best_e = q.copy(), float(np.linalg.norm(residual(q)))
+    eps = 1e-4
+    for _ in range(iterations):
+        r = residual(q)
+        e = float(np.linalg.norm(r))
+        if e < best_e:
+            best, best_e = q.copy(), e
+        if e < 2e-3:
+            break
+        jac = np.zeros((r.size, 5))
+        for j, k in enumerate(range(sl.start, sl.stop)):
+            dq = q.copy()
+            dq[k] += eps
+            jac[:, j] = (residual(dq) - r) / eps
+        step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-4 * np.eye(r.size), r)
+        q = q.copy()
+        q[sl] -= np.clip(step, -0.2, 0.2)
+        q = prof.clamp(q)
+    out: np.ndarray = best
+    return out

@@ -34,8 +34,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_OPEN, RAISE_Z, Phase, ScriptedExpert, solve_arm
-from rhino_bt.sim.experts.dining import carry_reach
+from rhino_bt.sim.experts.base import HAND_OPEN, RAISE_Z, Phase, ScriptedExpert, carry_reach, solve_arm
 
 _UP = np.array([0.0, 0.0, 1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])

@@ -13,8 +13,9 @@ human's part, which ``run_episode`` plays from ``rhino_bt.sim.experts.setup.HUMA
 
 The H1 hand hangs its fingers about 7 cm below the palm site, so the plate (a 1.6 cm disc) is
 grasped from above: the fingertips pressed on its top near the rim, then closed (the grasp weld
-engages on that contact). A held object turns with the palm, so :func:`carry_reach` solves for
-the object's centre (and keeps the plate level) instead of the palm.
+engages on that contact). A held object turns with the palm, so
+:func:`~rhino_bt.sim.experts.base.carry_reach` solves for the object's centre (and keeps the
+plate level) instead of the palm.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, RAISE_Z, Phase, Reaction, ScriptedExpert
+from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, RAISE_Z, Phase, Reaction, ScriptedExpert, carry_reach
 from rhino_bt.sim.experts.manipulation import PlaceExpert, human_hand_points
 from rhino_bt.sim.success import STACK_TOP_Z
 
@@ -76,64 +77,6 @@ class PickPlateFromTable(ScriptedExpert):
         yield Phase("right_away", q, min_s=0.6, until=self.success, wait_s=1.0)
 
 
-def carry_reach(
-    expert: ScriptedExpert,
-    q: np.ndarray,
-    side: str,
-    name: str,
-    target: np.ndarray,
-    *,
-    level: float = 0.0,
-    iterations: int = 60,
-) -> np.ndarray:
-    """``q`` with the ``side`` arm solved to bring the held object ``name``'s centre to the world ``target``.
-
-    The object keeps its pose in the palm's frame (the grasp weld) and turns with the palm, so
-    this solves for the object's point itself: position-only inverse kinematics on the palm
-    first (:meth:`ScriptedExpert.reach`), then damped least squares on the arm's five joints
-    (numerical Jacobian of the forward kinematics) for the object's centre, and, with ``level``
-    > 0, for its z axis to point up (weight ``level`` m per unit of the axis' tilt).
-    """
-    w, prof = expert.world, expert.profile
-    rot = w.data.site_xmat[w.model.site(f"{side}_palm").id].reshape(3, 3)
-    rel = rot.T @ (expert.obj(name) - w.palm_pos(side))
-    zrel = rot.T @ w.data.xmat[w.objects[name].body_id].reshape(3, 3)[:, 2]
-    goal = np.asarray(target, dtype=float)
-    sl = prof.arm_group(side).slice
-    frame = f"{side}_palm"
-
-    def residual(qq: np.ndarray) -> np.ndarray:
-        f = expert.kinematics.link_frames(qq)[frame]
-        pos = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
-        res = pos - goal
-        if level > 0.0:
-            res = np.concatenate([res, level * (f[:3, :3] @ zrel)[:2]])
-        out: np.ndarray = res
-        return out
-
-    q = expert.reach(q, side, goal - rot @ rel)
-    best, best_e = q.copy(), float(np.linalg.norm(residual(q)))
-    eps = 1e-4
-    for _ in range(iterations):
-        r = residual(q)
-        e = float(np.linalg.norm(r))
-        if e < best_e:
-            best, best_e = q.copy(), e
-        if e < 2e-3:
-            break
-        jac = np.zeros((r.size, 5))
-        for j, k in enumerate(range(sl.start, sl.stop)):
-            dq = q.copy()
-            dq[k] += eps
-            jac[:, j] = (residual(dq) - r) / eps
-        step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-4 * np.eye(r.size), r)
-        q = q.copy()
-        q[sl] -= np.clip(step, -0.2, 0.2)
-        q = prof.clamp(q)
-    out: np.ndarray = best
-    return out
-
-
 class GetPlateFromHuman(ScriptedExpert):
     """get_plate_from_human: the left hand over the rim of the plate the human offers, fingertips
     on it, close (the grasp engages; the human lets go), draw the plate back over the table."""
@@ -158,10 +101,13 @@ class GetPlateFromHuman(ScriptedExpert):
         p = self.obj("plate")
         top = p[2] + PLATE_HALF_H
         q = self.look(q, p)
-        # the rim on the robot's midline side, away from the human's fingers (the human holds the
-        # plate by its far rim): the wrist stays outside the safety distance
-        grip = np.array([p[0], p[1] - self.rim_in, top + self.press_z])
-        q = self.reach(q, "left", grip + np.array([-0.05, -0.04, 0.10]))
+        # the rim on the left hand's own side, as pick_plate_from_table holds it, so that
+        # place_plate_to_stack finds the hand where it expects it (a hand on the midline side
+        # comes down on the tissue box beside the stack); the human holds the plate by its far
+        # rim, and this side keeps the robot 0.18 m from the human's hand points (0.155 m on the
+        # midline side), outside the safety distance
+        grip = np.array([p[0], p[1] + self.rim_in, top + self.press_z])
+        q = self.reach(q, "left", grip + np.array([-0.05, 0.04, 0.10]))
         yield Phase("above", q, min_s=0.8)
         q = self.reach(q, "left", grip + _UP * 0.03)
         yield Phase("over", q, min_s=0.6, speed=0.12)

@@ -16,7 +16,16 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, Reaction, ScriptedExpert, solve_arm
+from rhino_bt.sim.experts.base import (
+    _IK_SEEDS,
+    HAND_CLOSED,
+    HAND_OPEN,
+    Phase,
+    Reaction,
+    ScriptedExpert,
+    carry_reach,
+    solve_arm,
+)
 
 _UP = np.array([0.0, 0.0, 1.0])
 _UPRIGHT_OK = 2e-5
@@ -36,6 +45,9 @@ class PickExpert(ScriptedExpert):
     grasp_dz = 0.0
     """Palm height over the object's centre at the grasp (m)."""
     lift_m = 0.12
+    lift_back_m = 0.05
+    """The lift also draws the hand this much toward the body (m): an arm stretched to an object
+    far across the table cannot lift it straight up by :attr:`lift_m`."""
     hover_m = 0.12
     fingers = HAND_CLOSED
     expected_phases = 5
@@ -60,10 +72,15 @@ class PickExpert(ScriptedExpert):
         p[2] += self.grasp_dz
         return p
 
+    def lift_point(self, grasp: np.ndarray) -> np.ndarray:
+        """Where the palm goes to lift from ``grasp`` (world): up and a little back."""
+        point: np.ndarray = np.asarray(grasp) + np.array([-self.lift_back_m, 0.0, self.lift_m])
+        return point
+
     def plan(self) -> Iterator[Phase]:
         side, name = self.side, self.obj_name
         if self.holds(side, name):  # a reverse of an interrupted place: the hand never let go
-            q = self.reach(self.q(), side, self.world.palm_pos(side) + _UP * self.lift_m)
+            q = self.reach(self.q(), side, self.lift_point(self.world.palm_pos(side)))
             yield Phase("lift", q, min_s=0.8, speed=0.15, until=self.success, wait_s=1.0)
             return
         g = self.grasp_point()
@@ -84,7 +101,7 @@ class PickExpert(ScriptedExpert):
         yield Phase("in", q, min_s=0.4, speed=0.1)
         q = self.hand(q, side, self.fingers)
         yield Phase("close", q, min_s=0.5, speed=1.0, until=lambda: self.holds(side, name), wait_s=0.5, early=True)
-        q = self.reach(q, side, self.grasp_point() + _UP * self.lift_m)
+        q = self.reach(q, side, self.lift_point(self.grasp_point()))
         yield Phase("lift", q, min_s=0.8, speed=0.15, until=self.success, wait_s=1.0)
 
 
@@ -119,9 +136,11 @@ class PlaceExpert(ScriptedExpert):
         for phase in self.transit_phases(q, side, spot + offset):
             q = phase.target
             yield phase
-        q = self.reach(q, side, spot + offset + _UP * 0.10)
+        # the held object turns with the palm (a motion or a brushing may have turned it): solve
+        # for the object's own centre, kept upright
+        q = carry_reach(self, q, side, name, spot + _UP * 0.10, level=0.3)
         yield Phase("over", q, min_s=0.8)
-        q = self.reach(q, side, spot + offset + _UP * 0.005)
+        q = carry_reach(self, q, side, name, spot + _UP * 0.005, level=0.3)
         yield Phase("down", q, min_s=0.8, speed=0.1)
         q = self.hand(q, side, HAND_OPEN)
         yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)

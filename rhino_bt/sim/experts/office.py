@@ -12,7 +12,7 @@ Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered i
 - ``settle_cap`` (:class:`SettleCap`): the human holds the cap from the start and offers it
   (``handing_cap``, from ``setup.HUMAN_SCRIPTS``); the right hand comes from above onto the
   crown's rim, closes (the grasp engages; the human lets go), carries the cap level
-  (:func:`~rhino_bt.sim.experts.dining.carry_reach`) over the hat rack, down onto its top, opens.
+  (:func:`~rhino_bt.sim.experts.base.carry_reach`) over the hat rack, down onto its top, opens.
 - ``handover_cap`` (:class:`HandoverCap`, not registered): the same grasp on the cap on the
   rack, lift, hold it out at ``give_at`` until the human's reaching hand takes it, open. It
   works (10/10 layouts) once its prerequisite settle_cap is run with settle_cap's human part;
@@ -27,8 +27,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert, solve_arm
-from rhino_bt.sim.experts.dining import carry_reach
+from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert, carry_reach, solve_arm
 from rhino_bt.sim.success import RACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
