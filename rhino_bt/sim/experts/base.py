@@ -54,6 +54,12 @@ TRANSIT_Z = 1.24
 """A hand that must cross the table goes up to this height (m, world) first (:meth:`ScriptedExpert.transit_phases`)."""
 TRANSIT_FAR_M = 0.12
 """A goal this far away horizontally (m) is a crossing."""
+SWEEP_MARGIN_M = 0.03
+"""A hand point this close to a free object's bounding box (m) touches it (:meth:`ScriptedExpert.sweeps`)."""
+SWEEP_SAMPLES = 12
+"""Points checked along a joint-space move for :meth:`ScriptedExpert.sweeps`."""
+HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky_intermediate", "thumb_distal")
+"""The hand's frames (``{side}_palm``, then ``L_``/``R_`` finger links) whose sweep is checked."""
 RETRACT_X = 0.12
 """A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
 back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
@@ -302,11 +308,74 @@ class ScriptedExpert:
         self._cmd = self.start_pose.copy()
         self.start = SkillStart.capture(self.world)
         self.done_phases = 0
-        self._plan = self.plan()
+        self._plan = self._detoured(self.plan())
         self._run = None
         self._finished = False
         self._reaction = None
         self.reacting = None
+
+    def _detoured(self, phases: Iterator[Phase]) -> Iterator[Phase]:
+        # phases are drawn one at a time as the last one ends: self._cmd is where the next starts
+        for phase in phases:
+            yield from self.detour_phases(self._cmd, phase)
+            yield phase
+
+    def hand_points(self, q: np.ndarray, side: str) -> np.ndarray:
+        """World positions of the ``side`` hand's palm and finger links at joints ``q`` (5 x 3)."""
+        frames = self.kinematics.link_frames(q)
+        prefix = "L_" if side == "left" else "R_"
+        names = [f"{side}_palm", *(prefix + f for f in HAND_POINT_FRAMES[1:])]
+        points: np.ndarray = np.array([frames[n][:3, 3] for n in names]) + self.pelvis
+        return points
+
+    def sweeps(self, q0: np.ndarray, q1: np.ndarray, side: str) -> list[str]:
+        """The free objects the ``side`` hand would touch on the joint-space move ``q0`` -> ``q1``.
+
+        An object is left out when the move goes to it on purpose (the hand ends the move
+        touching it, or over it: within :data:`TRANSIT_FAR_M` of its footprint) or when a hand
+        holds it.
+        """
+        boxes = []
+        end = self.hand_points(q1, side)
+        goal = self.palm_of(q1, side)[:2]
+        for name, obj in self.world.objects.items():
+            if obj.kind != "free" or name in self.world.held_by:
+                continue
+            centre = self.world.object_pos(name)
+            half = float(max(obj.half_size[0], obj.half_size[1])) + SWEEP_MARGIN_M
+            lo = centre - np.array([half, half, obj.half_size[2] + SWEEP_MARGIN_M])
+            hi = centre + np.array([half, half, obj.half_size[2] + SWEEP_MARGIN_M])
+            over = float(np.linalg.norm(goal - centre[:2])) <= half + TRANSIT_FAR_M
+            if over or np.any(np.all((end >= lo) & (end <= hi), axis=1)):
+                continue
+            boxes.append((name, lo, hi))
+        hit: list[str] = []
+        for s in np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:-1]:
+            w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+            pts = self.hand_points(q0 + w * (q1 - q0), side)
+            for name, lo, hi in boxes:
+                if name not in hit and np.any(np.all((pts >= lo) & (pts <= hi), axis=1)):
+                    hit.append(name)
+        return hit
+
+    def detour_phases(self, q: np.ndarray, phase: Phase) -> Iterator[Phase]:
+        """Before a move across the table that would sweep a hand through an object: that hand
+        up to :data:`TRANSIT_Z` where it is, then across at that height over the move's goal
+        (``detour_up_<side>``, ``detour_over_<side>``); the phase then comes straight down."""
+        for side in self.arms:
+            palm0, palm1 = self.palm_of(q, side), self.palm_of(phase.target, side)
+            if float(np.linalg.norm(palm1[:2] - palm0[:2])) <= TRANSIT_FAR_M:
+                continue
+            hit = self.sweeps(q, phase.target, side)
+            if not hit:
+                continue
+            log.info("%s: %s would sweep %s: detour over it", self.skill_name, phase.name, ", ".join(hit))
+            high = max(TRANSIT_Z, float(palm0[2]), float(palm1[2]))
+            if palm0[2] < high - 0.02:
+                q = self.reach(q, side, np.array([palm0[0], palm0[1], high]))
+                yield Phase(f"detour_up_{side}", q, min_s=0.4, speed=0.3)
+            q = self.reach(q, side, np.array([palm1[0], palm1[1], high]))
+            yield Phase(f"detour_over_{side}", q, min_s=0.5, speed=0.3)
 
     def _next(self, t: float) -> None:
         assert self._plan is not None
@@ -334,7 +403,7 @@ class ScriptedExpert:
                 mode = self._reaction.mode
                 self._reaction, self.reacting = None, None
                 if mode == "withdraw":
-                    self._plan = self.plan()
+                    self._plan = self._detoured(self.plan())
                     self.done_phases = 0
                     self._finished = False
                     self._next(t)
