@@ -87,3 +87,18 @@ def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
     assert results["handover_plate"] == "success"  # the human took the plate held out
     assert results["get_plate_from_human"] == "success"  # and handed it back, held by the rim
     assert summary.final["left"] == "plate"
+
+
+@pytest.mark.parametrize(("layout", "person"), [(0, None), (2, 0)])
+def test_dining_demo_passes_its_check_under_the_experts(layout: int, person: int | None) -> None:
+    # the whole demo: every skill of the scenario, done by the scripted experts through the
+    # physics (hand-overs by the human's `take`s), the expect block holding; the layouts and
+    # people it does not pass yet are listed in docs/sim.md
+    code = main(
+        [
+            "tick", str(SCRIPTS / "dining_demo.yaml"), "--sim", "--policies", "experts",
+            "--layout", str(layout), *(["--person", str(person)] if person is not None else []),
+            "--check", "--quiet",
+        ]
+    )
+    assert code == 0  # 1: the expect block failed (skills, results or final occupancy)

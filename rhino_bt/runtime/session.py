@@ -178,6 +178,10 @@ def run_sim(
     pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
     wrist = world.model.site("right_kp_wrist").id
     objects = [name for name in SCENARIO_OBJECTS.get(scenario.world, ()) if name in world.objects]
+    # what the scenario's initial state gives the human (office: cap: human) starts in its left
+    # hand, as the single-skill episodes set it up (rhino_bt.sim.experts.setup.HUMAN_SCRIPTS)
+    start = initial_state(scenario).as_dict()
+    holding = {name: "left" for name, value in start.items() if value == "human" and name in world.objects}
     human = LeaderHuman(
         world.model,
         world.data,
@@ -186,6 +190,7 @@ def run_sim(
         scenario.id,
         robot_point_fn=lambda: world.data.site_xpos[wrist].copy(),
         base_pos=tuple(pelvis),
+        holding=holding,
         on_hold=world.hold,
         offered=world.offering,
         holder_of=world.holder_of,
