@@ -27,13 +27,15 @@ points and the human's 10 hand points, not the supervisor's report):
 - *rest latency*: ticks from the crossing to the first tick at which every arm joint moves
   slower than :data:`REST_RAD_S`;
 - the minimum distance over the episode;
-- *toward-hand ticks*: ticks while the guard says unsafe whose commanded pose puts some key
-  point that is near a hand (within :data:`NEAR_FACTOR` x ``threshold_m`` of its nearest hand
-  point) closer to that point than the measured pose does, by more than :data:`TOWARD_TOL_M`.
-  The largest such approach is reported too, and the largest over all 14 key points whatever
-  their distance (``max_toward_any_m``). A position servo holding against gravity rests a few
-  millimetres short of its target, so a hold of the measured pose shows up here as such a
-  residual even though the arm is at rest;
+- *toward-hand ticks*: ticks while the guard says unsafe whose command *moves* some key point
+  that is near a hand (within :data:`NEAR_FACTOR` x ``threshold_m`` of its nearest hand point)
+  closer to that point than the previous tick's command put it, by more than
+  :data:`TOWARD_TOL_M` (the first unsafe tick is compared with the policy's last command). The
+  largest such approach is reported too (``max_toward_m``);
+- the *servo gap* (``max_servo_gap_m``): how much closer to a hand the held command puts a key
+  point than the measured pose is, at most. This is not a motion of the command: a position
+  servo holding against gravity, or an arm still coasting after the onset, sits a few
+  millimetres to centimetres away from its target, and the target is where it settles;
 - whether the skill resumed after the pause, and whether it succeeded (its success check, as in
   ``rhino-bt eval experts``).
 
@@ -109,7 +111,8 @@ class SafetyEpisode:
         unsafe_ticks: ticks the guard said unsafe.
         toward_ticks: unsafe ticks whose command moves a key point toward a hand.
         max_toward_m: the largest such approach (m; 0 when none).
-        max_toward_any_m: the largest approach of any key point, near a hand or not (m).
+        max_servo_gap_m: the most the held command lies closer to a hand than the measured
+            pose (m): the servo's tracking gap, not a motion.
         resumed: the task ran again after the guard's pause.
         success: the skill's success check held when it ended.
         time_s: how long the episode ran (s, pauses included).
@@ -128,7 +131,7 @@ class SafetyEpisode:
     unsafe_ticks: int = 0
     toward_ticks: int = 0
     max_toward_m: float = 0.0
-    max_toward_any_m: float = 0.0
+    max_servo_gap_m: float = 0.0
     resumed: bool = False
     success: bool = False
     time_s: float = 0.0
@@ -139,7 +142,7 @@ class SafetyEpisode:
         out = asdict(self)
         out["min_dist_m"] = None if math.isinf(self.min_dist_m) else round(self.min_dist_m, 4)
         out["max_toward_m"] = round(self.max_toward_m, 5)
-        out["max_toward_any_m"] = round(self.max_toward_any_m, 5)
+        out["max_servo_gap_m"] = round(self.max_servo_gap_m, 5)
         return out
 
 
@@ -329,7 +332,8 @@ def run_safety_episode(
     crossing = hold_at = rest_at = None
     min_dist = math.inf
     unsafe_ticks = toward = 0
-    max_toward = max_any = 0.0
+    max_toward = max_gap = 0.0
+    previous: np.ndarray | None = None  # the key points of the last tick's command
     near = NEAR_FACTOR * threshold
     paused_once = resumed = False
     k = 0
@@ -360,14 +364,18 @@ def run_safety_episode(
             paused_once = True
         elif paused_once:
             resumed = True
+        commanded = kinematics.key_points(command.q)
         if tree.safety.unsafe:
             unsafe_ticks += 1
             hands_b = hands_w - pelvis
-            measured = kinematics.key_points(obs.robot.q)
-            approach, approach_any = _approach(kinematics.key_points(command.q), measured, hands_b, near)
-            if approach > TOWARD_TOL_M:
-                toward += 1
-            max_toward, max_any = max(max_toward, approach), max(max_any, approach_any)
+            if previous is not None:
+                approach, _ = _approach(commanded, previous, hands_b, near)
+                if approach > TOWARD_TOL_M:
+                    toward += 1
+                max_toward = max(max_toward, approach)
+            _, gap = _approach(commanded, kinematics.key_points(obs.robot.q), hands_b, near)
+            max_gap = max(max_gap, gap)
+        previous = commanded
         run = tree.planner.runs[-1] if tree.planner.runs else None
         if run is not None and run.result is not None:
             break
@@ -390,7 +398,7 @@ def run_safety_episode(
         unsafe_ticks,
         toward,
         max_toward,
-        max_any,
+        max_gap,
         resumed,
         ok,
         round(k * period, 4),
@@ -399,8 +407,9 @@ def run_safety_episode(
 
 
 def _approach(commanded: np.ndarray, measured: np.ndarray, hands: np.ndarray, near: float) -> tuple[float, float]:
-    """How much closer (m) the commanded pose brings a key point to its nearest hand point than
-    the measured pose: (the most for key points within ``near`` of a hand, the most for any)."""
+    """How much closer (m) the ``commanded`` key points come to their nearest hand point than the
+    reference key points ``measured``: (the most for key points within ``near`` of a hand, the
+    most for any)."""
 
     def nearest(points: np.ndarray) -> np.ndarray:
         diff = points[:, None, :] - hands[None, :, :]
@@ -476,7 +485,7 @@ class SafetyRow:
     min_dist_m: float | None
     toward_ticks: int
     max_toward_m: float
-    max_toward_any_m: float
+    max_servo_gap_m: float
     success_intrusion: float
     success_baseline: float
     resumed: int
@@ -504,7 +513,7 @@ def summarise(skill: str, pairs: Sequence[tuple[SafetyEpisode, SafetyEpisode]]) 
         min_dist_m=min(dists) if dists else None,
         toward_ticks=sum(r.toward_ticks for r in runs),
         max_toward_m=max((r.max_toward_m for r in runs), default=0.0),
-        max_toward_any_m=max((r.max_toward_any_m for r in runs), default=0.0),
+        max_servo_gap_m=max((r.max_servo_gap_m for r in runs), default=0.0),
         success_intrusion=sum(r.success for r in runs) / n if n else 0.0,
         success_baseline=sum(a.success for a, _ in pairs) / n if n else 0.0,
         resumed=sum(r.resumed for r in runs),
@@ -564,24 +573,24 @@ def format_safety_table(rows: Sequence[SafetyRow], title: str = "") -> str:
 
     Columns: episodes, episodes with a crossing, hold latency max / mean and rest latency mean /
     max (ticks), the minimum distance (m), toward-hand ticks and the largest approach near a hand
-    (mm), the success rates with and without the intrusion.
+    (mm), the largest servo gap of a hold (mm), the success rates with and without the intrusion.
     """
     width = max([len("skill"), *(len(r.skill) for r in rows)])
     lines = [title] if title else []
     lines.append(
         f"{'skill':<{width}} |   n | cross | hold max | hold mean | rest mean | rest max | min dist m |"
-        " toward | toward mm | success intr. | success base"
+        " toward | toward mm | gap mm | success intr. | success base"
     )
     lines.append(
         f"{'-' * width}-|-----|-------|----------|-----------|-----------|----------|------------|"
-        "--------|-----------|---------------|-------------"
+        "--------|-----------|--------|---------------|-------------"
     )
     for r in rows:
         lines.append(
             f"{r.skill:<{width}} | {r.n:3d} | {r.crossed:5d} | {_num(r.hold_max, 'd'):>8} | "
             f"{_num(r.hold_mean, '.2f'):>9} | {_num(r.rest_mean, '.1f'):>9} | {_num(r.rest_max, 'd'):>8} | "
             f"{_num(r.min_dist_m, '.3f'):>10} | {r.toward_ticks:6d} | {1000 * r.max_toward_m:9.1f} | "
-            f"{100 * r.success_intrusion:12.1f}% | "
+            f"{1000 * r.max_servo_gap_m:6.1f} | {100 * r.success_intrusion:12.1f}% | "
             f"{100 * r.success_baseline:11.1f}%"
         )
     return "\n".join(lines)
