@@ -116,7 +116,7 @@ def test_shake_hands_meets_the_human_hand(seed: int, root: tuple[float, float] |
     gaps = _palm_gaps(rows, bottle=False)
     assert gaps.size > 30 and gaps.max() < 0.16, f"palm to hand {gaps.min():.3f}..{gaps.max():.3f} m"
     kinematics = H1Kinematics()
-    pelvis = policy.view.pelvis
+    pelvis = policy.motion.view.pelvis
     fingers = [f"R_{f}_intermediate" for f in ("index", "middle", "ring", "pinky")]
     for (t, _, points, _), q in zip(rows, commands, strict=True):
         if not 2.5 <= t <= 4.5:
@@ -134,3 +134,32 @@ def test_cheers_meets_the_bottle(seed: int, root: tuple[float, float] | None) ->
     rows, _, _ = run("cheers", seed, seconds=5.0, root=root)
     gaps = _palm_gaps(rows, bottle=True)
     assert gaps.size > 30 and gaps.max() < 0.12, f"can hand to bottle {gaps.min():.3f}..{gaps.max():.3f} m"
+
+
+def test_a_motion_started_over_the_table_first_lifts_the_hand_then_draws_it_back() -> None:
+    # wave right after a pick: the right hand low over the table beside the objects; one
+    # joint-space move to the wave pose would sweep them, so the hand goes up, then back
+    from rhino_bt.robots.kinematics import H1Kinematics
+    from rhino_bt.sim.experts.base import TRANSIT_Z, ScriptedExpert
+    from rhino_bt.sim.experts.motions import motion_expert
+    from rhino_bt.sim.world import build_world
+
+    world = build_world("dining", seed=0)
+    kinematics = H1Kinematics()
+    helper = ScriptedExpert(world, kinematics, PROFILE, "idle")
+    low = helper.reach(PROFILE.idle_pose({}), "right", np.array([0.36, -0.12, 1.06]))
+    world.set_robot_q(low)
+    policy = motion_expert("wave", world, kinematics, PROFILE, None)
+    policy.reset(None, Observation(0.0, RobotState(low, world.robot_dq()), None), low)  # type: ignore[arg-type]
+    palms, t = [], 0.0
+    while t < 3.0:
+        out = policy.step(PolicyInput(Observation(t, RobotState(world.robot_q(), world.robot_dq()), None), t, {}))
+        world.set_ctrl(out.q)
+        world.step(17)
+        t += 17 * 0.002
+        palms.append(world.palm_pos("right").copy())
+    palm = np.array(palms)
+    back = int(np.argmax(palm[:, 0] < 0.15))  # the first tick the hand is off the table
+    assert back > 0, "the hand never left the table"
+    assert palm[:back, 2].max() >= TRANSIT_Z - 0.03  # it rose before it came back
+    assert palm[: max(1, back // 3), 0].min() > 0.3  # and rose where it was, not swinging back

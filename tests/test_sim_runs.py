@@ -89,14 +89,17 @@ def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
     assert summary.final["left"] == "plate"
 
 
-@pytest.mark.parametrize(("layout", "person"), [(0, None), (2, 0)])
-def test_dining_demo_passes_its_check_under_the_experts(layout: int, person: int | None) -> None:
+@pytest.mark.parametrize(
+    ("demo", "layout", "person"),
+    [("dining_demo.yaml", 0, None), ("dining_demo.yaml", 2, 1), ("office_demo.yaml", 0, 1)],
+)
+def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person: int | None) -> None:
     # the whole demo: every skill of the scenario, done by the scripted experts through the
     # physics (hand-overs by the human's `take`s), the expect block holding; the layouts and
     # people it does not pass yet are listed in docs/sim.md
     code = main(
         [
-            "tick", str(SCRIPTS / "dining_demo.yaml"), "--sim", "--policies", "experts",
+            "tick", str(SCRIPTS / demo), "--sim", "--policies", "experts",
             "--layout", str(layout), *(["--person", str(person)] if person is not None else []),
             "--check", "--quiet",
         ]

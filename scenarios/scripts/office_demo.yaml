@@ -13,60 +13,62 @@
 #   rhino-bt tick scenarios/scripts/office_demo.yaml --dry --check
 
 scenario: ../office.yaml
-duration_s: 138
+duration_s: 159
 timeline:
   # 1. Point at the rack while the human still has the cap: handover_cap requires {cap: rack},
   #    and settle_cap (the only skill that puts it there) needs the human, so it is never a
   #    prerequisite: no path, refused (~1.7 s); nothing changes.
   - {t: 1.0, intention: pointing_cap, hold_s: 1.0}
-  # 2. The human hands the cap: settle_cap (~4.7-11.1 s) -> cap: rack.
+  # 2. The human hands the cap: settle_cap (~4.7-11.1 s; the expert, which waits for the
+  #    human to hold the cap out and let go, ~4.7-16 s) -> cap: rack.
   - {t: 4.0, intention: handing_cap, hold_s: 1.0}
   # 3. Point at the file: stamp_paper needs the stamp, so the resolver inserts pick_stamp
-  #    (~14.7-18.8 s) -> [empty, stamp]; stamp_paper starts ~18.8 s and ends ~24.8 s, later than
+  #    (~22.7-26.8 s) -> [empty, stamp]; stamp_paper starts ~26.8 s and ends ~32.8 s, later than
   #    its 0.85 * 5.64 s because of event 4.
-  - {t: 14.0, intention: pointing_file, hold_s: 1.0}
+  - {t: 22.0, intention: pointing_file, hold_s: 1.0}
   # 4. Safety: a human hand inside 0.10 m for 1 s while stamping; the task tree pauses and
   #    resumes 5 ticks after the hand has left.
-  - {t: 20.0, hand_near_s: 1.0}
+  - {t: 28.0, hand_near_s: 1.0}
   # 5. The human holds out the cap again, but it is on the rack: settle_cap requires
-  #    {cap: human}, which no resolvable skill reaches: refused (~27.7 s).
-  - {t: 27.0, intention: handing_cap, hold_s: 1.0}
-  # 6. Retrieve the file: place_stamp starts (~30.7 s; it would end at ~34.7 s)...
-  - {t: 30.0, intention: retrieve_file, hold_s: 1.0}
+  #    {cap: human}, which no resolvable skill reaches: refused (~35.7 s).
+  - {t: 35.0, intention: handing_cap, hold_s: 1.0}
+  # 6. Retrieve the file: place_stamp starts (~38.7 s; it would end at ~42.7 s)...
+  - {t: 38.0, intention: retrieve_file, hold_s: 1.0}
   # 7. ...interrupted by pointing at the book, held 2 s (> 1.2 s): place_stamp is interrupted
-  #    (~33.0 s), its reverse pick_stamp grasps the stamp again (~33.0-37.1 s) -> [empty, stamp];
-  #    then pick_book (left hand, the right may hold the stamp) runs ~37.1-47 s.
-  - {t: 32.0, intention: pointing_book, hold_s: 2.0}
-  - {t: 32.0, take: book, within_s: 15}        # the human takes the book held out to it
+  #    (~41.0 s), its reverse pick_stamp grasps the stamp again (~41.0-45.1 s) -> [empty, stamp];
+  #    then pick_book (left hand, the right may hold the stamp) runs ~45.1-55.0 s.
+  - {t: 40.0, intention: pointing_book, hold_s: 2.0}
+  - {t: 40.0, take: book, within_s: 25}        # the human takes the book held out to it
   # 8. Safety: no human observation for 0.5 s (unsafe after 3 ticks) while the book is handed.
-  - {t: 40.0, perception_lost_s: 0.5}
-  # 9. The human lies down: toggle_lamp switches the lamp off (~50.7-55 s).
-  - {t: 50.0, intention: lie_down, hold_s: 1.0}
-  # 10. Waving needs an empty right hand: the resolver inserts place_stamp (~58.7-62.7 s)
-  #     -> [empty, empty]; the human keeps waving (7 s), wave runs ~62.7-65.7 s.
-  - {t: 58.0, intention: waving, hold_s: 7.0}
-  # 11. Point at the rack (the cap is there now): handover_cap starts (~68.7 s; it would end
-  #     at ~76 s)...
-  - {t: 68.0, intention: pointing_cap, hold_s: 1.0}
+  - {t: 48.0, perception_lost_s: 0.5}
+  # 9. The human lies down: toggle_lamp switches the lamp off (~58.7-63.0 s).
+  - {t: 58.0, intention: lie_down, hold_s: 1.0}
+  # 10. Waving needs an empty right hand: the resolver inserts place_stamp (~66.7-70.7 s)
+  #     -> [empty, empty]; the human keeps waving (7 s), wave runs ~70.7-73.7 s.
+  - {t: 66.0, intention: waving, hold_s: 7.0}
+  # 11. Point at the rack (the cap is there now): handover_cap starts (~76.7 s; it would end
+  #     at ~84.0 s)...
+  - {t: 76.0, intention: pointing_cap, hold_s: 1.0}
   # 12. ...and the human crosses the arms (cancel, 1.5 s): handover_cap is interrupted
-  #     (~70.7 s) and its reverse settle_cap puts the cap back on the rack (~70.7-77.1 s);
+  #     (~78.7 s) and its reverse settle_cap puts the cap back on the rack (~78.7-85.1 s);
   #     the plan is dropped -> cap: rack.
-  - {t: 70.0, intention: cancel, hold_s: 1.5}
-  # 13. Point at the rack again: handover_cap (~80.7-88 s) -> cap: human.
-  - {t: 80.0, intention: pointing_cap, hold_s: 1.0}
-  - {t: 80.0, take: cap, within_s: 12}         # and takes the cap back
-  # 14. The human sits up: toggle_lamp switches the lamp on again (~91.7-96 s).
-  - {t: 91.0, intention: sit_up, hold_s: 1.0}
+  - {t: 78.0, intention: cancel, hold_s: 1.5}
+  # 13. Point at the rack again: handover_cap (~88.7-96.0 s) -> cap: human.
+  - {t: 88.0, intention: pointing_cap, hold_s: 1.0}
+  - {t: 88.0, take: cap, within_s: 18}         # and takes the cap back
+  # 14. The human sits up: toggle_lamp switches the lamp on again (~105.7-110.0 s).
+  - {t: 105.0, intention: sit_up, hold_s: 1.0}
   # 15.-18. The expressive motions, each mirrored while the human performs it.
-  - {t: 99.0, intention: shaking_hand, hold_s: 3.5}      # shake_hands ~99.7-103.2 s
-  - {t: 105.0, intention: taking_photo, hold_s: 3.5}     # take_photo ~105.7-109.2 s
-  - {t: 111.0, intention: thumbup, hold_s: 3.5}          # thumb_up ~111.7-115.2 s
-  - {t: 117.0, intention: spreading_hands, hold_s: 3.5}  # spread_hands ~117.7-121.2 s
-  # 19. The human hands over a file: pick_stamp as a target this time (~123.7-127.8 s)
+  - {t: 113.0, intention: shaking_hand, hold_s: 3.5}      # shake_hands ~113.7-117.2 s
+  - {t: 119.0, intention: taking_photo, hold_s: 3.5}     # take_photo ~119.7-123.2 s
+  - {t: 125.0, intention: thumbup, hold_s: 3.5}          # thumb_up ~125.7-129.2 s
+  - {t: 131.0, intention: spreading_hands, hold_s: 3.5}  # spread_hands ~131.7-135.2 s
+  # 19. The human hands over a file: pick_stamp as a target this time (~137.7-141.8 s; the
+  #     expert, ~137.7-149 s)
   #     -> [empty, stamp].
-  - {t: 123.0, intention: handing_file, hold_s: 1.0}
-  # 20. Retrieve the file: place_stamp (~130.7-134.7 s) -> [empty, empty].
-  - {t: 130.0, intention: retrieve_file, hold_s: 1.0}
+  - {t: 137.0, intention: handing_file, hold_s: 1.0}
+  # 20. Retrieve the file: place_stamp (~151.7-155.7 s) -> [empty, empty].
+  - {t: 151.0, intention: retrieve_file, hold_s: 1.0}
 expect:
   skills:
     - settle_cap                # 2

@@ -254,9 +254,18 @@ class ScriptedExpert:
                 q = self.reach(q, side, np.array([RETRACT_X - 0.07, palm[1], palm[2]]))
                 yield Phase(f"retract_{side}", q, min_s=0.4, speed=0.3)
             if palm[2] < RAISE_Z:
-                y = 0.25 if side == "left" else -0.25
-                q = self.reach(q, side, np.array([0.18, y, RAISE_Z + 0.05]))
+                q = self.reach(q, side, self.raise_point(side))
                 yield Phase(f"raise_{side}", q, min_s=0.6)
+
+    def raise_point(self, side: str) -> np.ndarray:
+        """Where :meth:`raise_phases` lifts the ``side`` palm to (world): over the table's edge."""
+        return np.array([0.18, 0.25 if side == "left" else -0.25, RAISE_Z + 0.05])
+
+    def canonical_raise(self, q: np.ndarray, side: str) -> np.ndarray:
+        """``q`` with the ``side`` arm at the raise pose as solved from the hanging arm: a seed
+        for a grasp pose that comes out the same whatever pose the arm starts from."""
+        hanging = self.arm_from(q, side, self.profile.idle_pose({}))
+        return self.reach(hanging, side, self.raise_point(side))
 
     def transit_phases(self, q: np.ndarray, side: str, goal: np.ndarray) -> Iterator[Phase]:
         """Go straight up to :data:`TRANSIT_Z` before a crossing of the table to the world ``goal``:
@@ -503,29 +512,34 @@ def solve_arm(
     return best, best_cost
 
 
-class ClearingIdle(ScriptedExpert):
-    """Idle in the simulation (rule 9), reached without sweeping the table.
+class TableClearance(ScriptedExpert):
+    """The hands off the table without sweeping it: what idle and the motions do first.
 
-    The idle pose hangs the forearms down beside the table; a straight joint-space move there
-    from a hand over the table (where the last skill or motion left it) swings the fingers down
-    through whatever stands at the table's front edge. So, first, each hand over the table goes
-    straight up to :data:`TRANSIT_Z` (``up_<side>``), then back toward the body
-    (``clear_<side>``); a hand still high or forward (a motion raises it over the shoulder) comes
-    down and back along a line to behind the table's edge (``tuck_<side>_<i>``, :meth:`palm_line`);
-    then the joints go to
-    the profile's idle pose for what the hands hold, and stay there. No progress: idle never ends.
+    A skill or motion starts where the last one (or an interruption) left the arms, often with a
+    hand over the table beside other objects, and a straight joint-space move from there to a
+    pose near the body swings the fingers through whatever stands at the table's front edge. So:
+
+    - each hand over the table goes straight up to :data:`TRANSIT_Z` (``up_<side>``), then back
+      toward the body (``clear_<side>``);
+    - with :attr:`tuck_raised`, a hand still high or forward (a motion raises it over the
+      shoulder) then comes down and back along a line to behind the table's edge
+      (``tuck_<side>_<i>``, :meth:`palm_line`).
+
+    The plan ends there; no progress.
     """
 
     arms = ("left", "right")
     expected_phases = 1
     over_table_x = 0.15
     """A palm further forward than this (m, world x) is over the table."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self._occupancy: dict[str, str] = {}
+    tuck_raised = True
+    """Bring raised hands down behind the table's edge too (idle: yes; before a motion: no)."""
 
     def plan(self) -> Iterator[Phase]:
+        yield from self.clear_phases()
+
+    def clear_phases(self) -> Iterator[Phase]:
+        """The clearing moves (class docstring) from the current command."""
         q = self.q()
         for side in self.arms:
             palm = self.palm_of(q, side)
@@ -539,13 +553,37 @@ class ClearingIdle(ScriptedExpert):
                 q = self.reach(q, side, np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)]))
                 yield Phase(f"clear_{side}", q, min_s=0.5, speed=0.3)
                 palm = self.palm_of(q, side)
-            if palm[0] > RETRACT_X or palm[2] > RAISE_Z + 0.1:
+            if self.tuck_raised and (palm[0] > RETRACT_X or palm[2] > RAISE_Z + 0.1):
                 # a raised hand (after a motion, or cleared high) swings out over the table's
                 # front on one joint-space move down: it comes down and back along a line instead
                 tuck = np.array([RETRACT_X - 0.07, palm[1], RAISE_Z + 0.05])
                 for phase in self.palm_line(q, side, tuck, f"tuck_{side}"):
                     q = phase.target
                     yield phase
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        """The clearing moves; no progress."""
+        out = super().step(inputs)
+        return PolicyOutput(out.q, None)
+
+    @property
+    def finished(self) -> bool:
+        """The clearing moves are done."""
+        return self._finished
+
+
+class ClearingIdle(TableClearance):
+    """Idle in the simulation (rule 9), reached without sweeping the table: the
+    :class:`TableClearance` moves, then the joints go to the profile's idle pose for what the
+    hands hold, and stay there. No progress: idle never ends.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._occupancy: dict[str, str] = {}
+
+    def plan(self) -> Iterator[Phase]:
+        yield from self.clear_phases()
         rest = self.profile.idle_pose(self._occupancy)
         yield Phase("rest", rest, min_s=0.6, speed=0.3, until=lambda: False, wait_s=math.inf)
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import mujoco
 import numpy as np
@@ -46,6 +46,7 @@ from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill
+from rhino_bt.sim.experts.base import Phase, TableClearance
 from rhino_bt.sim.layout import TABLE_TOP
 from rhino_bt.sim.standin import look_at, solve_reach
 from rhino_bt.sim.world import World
@@ -439,9 +440,76 @@ def motion_expert(
         human: the leader human (its sites are read), or None (the observation's hand points).
 
     Returns:
-        The policy; its progress is always None (the human ends a motion).
+        The policy (:class:`ClearedMotion`: the hands off the table first); its progress is
+        always None (the human ends a motion).
 
     Raises:
         KeyError: for a skill that is not a motion.
     """
-    return MotionExpert(skill, world, kinematics, profile, human)
+    motion = MotionExpert(skill, world, kinematics, profile, human)
+    return ClearedMotion(motion, _MotionClearance(world, kinematics, profile, skill, human))
+
+
+MOTION_ARMS: dict[str, tuple[str, ...]] = {
+    "wave": ("right",),
+    "shake_hands": ("right",),
+    "take_photo": ("left", "right"),
+    "thumb_up": ("right",),
+    "spread_hands": ("left", "right"),
+    "cheers": ("right",),
+}
+"""The arms each motion moves."""
+
+
+class _MotionClearance(TableClearance):
+    """Before a motion: hands over the table up and back; then the motion's hanging hands raised
+    behind the table's edge (``raise_phases``), since the motion would swing them up from the
+    hanging pose straight through the front of the table."""
+
+    tuck_raised = False  # the motion raises the arms anyway
+
+    def plan(self) -> Iterator[Phase]:
+        q = self.q()
+        for phase in self.clear_phases():
+            q = phase.target
+            yield phase
+        yield from self.raise_phases(q, MOTION_ARMS.get(self.skill_name, ("left", "right")))
+
+
+class ClearedMotion:
+    """A motion that first takes the hands off the table.
+
+    - On reset, the :class:`~rhino_bt.sim.experts.base.TableClearance` moves start from the
+      start pose: a hand over the table (a motion may follow a skill, or interrupt it) goes up
+      and back; the motion itself would swing it straight to its pose, through what stands
+      beside it (a cap on its rack, a tissue box).
+    - When they are done, the motion starts from the last command; its progress is None, as
+      the motion's.
+
+    Args:
+        motion: the motion expert.
+        clearance: the clearing moves.
+    """
+
+    def __init__(self, motion: MotionExpert, clearance: TableClearance) -> None:
+        self.motion = motion
+        self.clearance = clearance
+        self._skill: Skill
+        self._cleared = False
+
+    def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
+        """Start the clearing moves from ``start_pose``."""
+        self._skill = skill
+        self._cleared = False
+        self.clearance.reset(skill, observation, start_pose)
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        """The clearing moves, then the motion."""
+        if not self._cleared:
+            out = self.clearance.step(inputs)
+            if not self.clearance.finished:
+                return out
+            self._cleared = True
+            self.motion.reset(self._skill, inputs.observation, out.q)
+        return self.motion.step(inputs)
+

@@ -129,8 +129,9 @@ CAP_TOP = 0.08
 
 
 class _CapExpert(ScriptedExpert):
-    """The right hand's cap grasp: from above onto the crown's rim (``rim_in`` off its axis,
-    toward the robot's right), fingertips on it, close until the grasp engages."""
+    """The right hand's cap grasp: up to the approach height where the hand is, from above onto
+    the crown's rim (``rim_in`` off its axis, toward the robot's right), fingertips on it, close
+    until the grasp engages."""
 
     arms = ("right",)
     rim_in = 0.07
@@ -143,7 +144,14 @@ class _CapExpert(ScriptedExpert):
         p = self.obj("cap")
         grip = np.array([p[0], p[1] - self.rim_in, p[2] + CAP_TOP + self.press_z])
         q = self.look(q, p)
-        q = self.reach(q, "right", grip + np.array([-0.05, -0.04, 0.10]))
+        above = grip + np.array([-0.05, -0.04, 0.10])
+        palm = self.palm_of(q, "right")
+        if palm[2] < above[2] - 0.03:
+            # up first, where the hand is: a cap on the rack stands higher than the hand, and a
+            # move up and forward at once brings the fingers into its side
+            q = self.reach(q, "right", np.array([palm[0], palm[1], above[2]]))
+            yield Phase("rise", q, min_s=0.5, speed=0.2)
+        q = self.reach(q, "right", above)
         yield Phase("above", q, min_s=0.8)
         q = self.reach(q, "right", grip + _UP * 0.03)
         yield Phase("over", q, min_s=0.6, speed=0.12)
@@ -155,7 +163,12 @@ class _CapExpert(ScriptedExpert):
 
 class SettleCap(_CapExpert):
     """settle_cap: wait until the human offers the cap (``handing_cap``), take it with the right
-    hand from above, carry it over the hat rack, down onto its top, open, up."""
+    hand from above, carry it over the hat rack, down onto its top, open, up.
+
+    As the reverse of an interrupted handover_cap: when the right hand already holds the cap, it
+    only carries it back to the rack (:meth:`rack_phases`); when the cap is still on the rack,
+    the success check holds at once.
+    """
 
     expected_phases = 10
 
@@ -164,6 +177,9 @@ class SettleCap(_CapExpert):
         return self.offered_by_human("cap")
 
     def plan(self) -> Iterator[Phase]:
+        if self.holds("right", "cap"):
+            yield from self.rack_phases(self.q())
+            return
         q = self.look(self.hand(self.q(), "right", HAND_OPEN), self.obj("cap"))
         for phase in self.raise_phases(q, ("right",)):
             q = phase.target
@@ -179,6 +195,10 @@ class SettleCap(_CapExpert):
         yield Phase(
             "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("cap") == "robot_right", wait_s=1.5
         )
+        yield from self.rack_phases(q)
+
+    def rack_phases(self, q: np.ndarray) -> Iterator[Phase]:
+        """The held cap lifted, over the hat rack, down onto its top, released, the hand up."""
         r = self.obj("hat_rack")
         spot = np.array([r[0], r[1], r[2] + RACK_TOP_Z])
         q = self.look(q, spot)
