@@ -62,7 +62,8 @@ def test_approach_counts_only_key_points_near_a_hand() -> None:
 def _episode(skill: str, hold: int | None, rest: int | None, success: bool, toward: int = 0) -> es.SafetyEpisode:
     crossing = None if hold is None else 40
     return es.SafetyEpisode(
-        skill, 0, 0, True, True, crossing, hold, rest, 0.05, 30, toward, 0.001 * toward, 0.0, True, success, 5.0, 1.0
+        skill, 0, 0, True, True, crossing, hold, rest, 0.05, 30, toward, 0.001 * toward, 0.0, 0.0, True, success, 5.0,
+        1.0,
     )
 
 
@@ -103,6 +104,7 @@ def test_a_hand_across_the_moving_arm_is_held_at_once_and_the_skill_resumes(dini
     assert run.hold_latency is not None and run.hold_latency <= 1
     assert run.rest_latency is not None
     assert run.min_dist_m < 0.10 and run.unsafe_ticks > 20
+    assert run.toward_ticks == 0 and run.max_toward_m <= es.TOWARD_TOL_M  # the held command never moves
     assert run.resumed and run.success
 
 

@@ -27,11 +27,15 @@ points and the human's 10 hand points, not the supervisor's report):
 - *rest latency*: ticks from the crossing to the first tick at which every arm joint moves
   slower than :data:`REST_RAD_S`;
 - the minimum distance over the episode;
-- *toward-hand ticks*: ticks while the guard says unsafe whose command *moves* some key point
-  that is near a hand (within :data:`NEAR_FACTOR` x ``threshold_m`` of its nearest hand point)
-  closer to that point than the previous tick's command put it, by more than
-  :data:`TOWARD_TOL_M` (the first unsafe tick is compared with the policy's last command). The
-  largest such approach is reported too (``max_toward_m``);
+- *toward-hand ticks*: ticks of a hold (unsafe, after its onset tick) whose command *moves*
+  some key point that is near a hand (within :data:`NEAR_FACTOR` x ``threshold_m`` of its
+  nearest hand point) closer to that point than the previous tick's command put it, by more
+  than :data:`TOWARD_TOL_M`; the largest such approach is reported too (``max_toward_m``);
+- the *onset step* (``max_onset_step_m``): on a hold's first tick the command changes from the
+  policy's last target to the measured pose, which lags the target by the servo's tracking
+  error; for an arm that was moving away from the hand, the measured pose is the nearer one.
+  The step goes to where the arm already is, not beyond it; its largest approach to a hand is
+  reported, not counted;
 - the *servo gap* (``max_servo_gap_m``): how much closer to a hand the held command puts a key
   point than the measured pose is, at most. This is not a motion of the command: a position
   servo holding against gravity, or an arm still coasting after the onset, sits a few
@@ -111,6 +115,8 @@ class SafetyEpisode:
         unsafe_ticks: ticks the guard said unsafe.
         toward_ticks: unsafe ticks whose command moves a key point toward a hand.
         max_toward_m: the largest such approach (m; 0 when none).
+        max_onset_step_m: the most a hold's first command (the measured pose) lies closer to a
+            hand than the policy's last command (m).
         max_servo_gap_m: the most the held command lies closer to a hand than the measured
             pose (m): the servo's tracking gap, not a motion.
         resumed: the task ran again after the guard's pause.
@@ -131,6 +137,7 @@ class SafetyEpisode:
     unsafe_ticks: int = 0
     toward_ticks: int = 0
     max_toward_m: float = 0.0
+    max_onset_step_m: float = 0.0
     max_servo_gap_m: float = 0.0
     resumed: bool = False
     success: bool = False
@@ -142,6 +149,7 @@ class SafetyEpisode:
         out = asdict(self)
         out["min_dist_m"] = None if math.isinf(self.min_dist_m) else round(self.min_dist_m, 4)
         out["max_toward_m"] = round(self.max_toward_m, 5)
+        out["max_onset_step_m"] = round(self.max_onset_step_m, 5)
         out["max_servo_gap_m"] = round(self.max_servo_gap_m, 5)
         return out
 
@@ -332,8 +340,9 @@ def run_safety_episode(
     crossing = hold_at = rest_at = None
     min_dist = math.inf
     unsafe_ticks = toward = 0
-    max_toward = max_gap = 0.0
+    max_toward = max_onset = max_gap = 0.0
     previous: np.ndarray | None = None  # the key points of the last tick's command
+    was_unsafe = False
     near = NEAR_FACTOR * threshold
     paused_once = resumed = False
     k = 0
@@ -370,11 +379,15 @@ def run_safety_episode(
             hands_b = hands_w - pelvis
             if previous is not None:
                 approach, _ = _approach(commanded, previous, hands_b, near)
-                if approach > TOWARD_TOL_M:
-                    toward += 1
-                max_toward = max(max_toward, approach)
+                if not was_unsafe:
+                    max_onset = max(max_onset, approach)
+                else:
+                    if approach > TOWARD_TOL_M:
+                        toward += 1
+                    max_toward = max(max_toward, approach)
             _, gap = _approach(commanded, kinematics.key_points(obs.robot.q), hands_b, near)
             max_gap = max(max_gap, gap)
+        was_unsafe = bool(tree.safety.unsafe)
         previous = commanded
         run = tree.planner.runs[-1] if tree.planner.runs else None
         if run is not None and run.result is not None:
@@ -398,6 +411,7 @@ def run_safety_episode(
         unsafe_ticks,
         toward,
         max_toward,
+        max_onset,
         max_gap,
         resumed,
         ok,
@@ -485,6 +499,7 @@ class SafetyRow:
     min_dist_m: float | None
     toward_ticks: int
     max_toward_m: float
+    max_onset_step_m: float
     max_servo_gap_m: float
     success_intrusion: float
     success_baseline: float
@@ -513,6 +528,7 @@ def summarise(skill: str, pairs: Sequence[tuple[SafetyEpisode, SafetyEpisode]]) 
         min_dist_m=min(dists) if dists else None,
         toward_ticks=sum(r.toward_ticks for r in runs),
         max_toward_m=max((r.max_toward_m for r in runs), default=0.0),
+        max_onset_step_m=max((r.max_onset_step_m for r in runs), default=0.0),
         max_servo_gap_m=max((r.max_servo_gap_m for r in runs), default=0.0),
         success_intrusion=sum(r.success for r in runs) / n if n else 0.0,
         success_baseline=sum(a.success for a, _ in pairs) / n if n else 0.0,
@@ -573,24 +589,26 @@ def format_safety_table(rows: Sequence[SafetyRow], title: str = "") -> str:
 
     Columns: episodes, episodes with a crossing, hold latency max / mean and rest latency mean /
     max (ticks), the minimum distance (m), toward-hand ticks and the largest approach near a hand
-    (mm), the largest servo gap of a hold (mm), the success rates with and without the intrusion.
+    (mm), the largest onset step and servo gap of a hold (mm), the success rates with and without
+    the intrusion.
     """
     width = max([len("skill"), *(len(r.skill) for r in rows)])
     lines = [title] if title else []
     lines.append(
         f"{'skill':<{width}} |   n | cross | hold max | hold mean | rest mean | rest max | min dist m |"
-        " toward | toward mm | gap mm | success intr. | success base"
+        " toward | toward mm | onset mm | gap mm | success intr. | success base"
     )
     lines.append(
         f"{'-' * width}-|-----|-------|----------|-----------|-----------|----------|------------|"
-        "--------|-----------|--------|---------------|-------------"
+        "--------|-----------|----------|--------|---------------|-------------"
     )
     for r in rows:
         lines.append(
             f"{r.skill:<{width}} | {r.n:3d} | {r.crossed:5d} | {_num(r.hold_max, 'd'):>8} | "
             f"{_num(r.hold_mean, '.2f'):>9} | {_num(r.rest_mean, '.1f'):>9} | {_num(r.rest_max, 'd'):>8} | "
             f"{_num(r.min_dist_m, '.3f'):>10} | {r.toward_ticks:6d} | {1000 * r.max_toward_m:9.1f} | "
-            f"{1000 * r.max_servo_gap_m:6.1f} | {100 * r.success_intrusion:12.1f}% | "
+            f"{1000 * r.max_onset_step_m:8.1f} | {1000 * r.max_servo_gap_m:6.1f} | "
+            f"{100 * r.success_intrusion:12.1f}% | "
             f"{100 * r.success_baseline:11.1f}%"
         )
     return "\n".join(lines)
