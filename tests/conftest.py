@@ -218,3 +218,21 @@ def occupancy_changes(log: Sequence[Record]) -> list[tuple[int, Mapping[str, str
             changes.append((rec["tick"], now))
         previous = now
     return changes
+
+
+SCRIPTS_DIR = Path(__file__).resolve().parent.parent / "scenarios" / "scripts"
+
+
+def world_script(world: str, events: str) -> Script:
+    """A 20 s script of the ``world`` scenario (``dining``/``office``) with ``events`` (YAML list lines)."""
+    text = f"scenario: ../{world}.yaml\nduration_s: 20\ntimeline:\n{events}"
+    return parse_script(text, "t.yaml", SCRIPTS_DIR)
+
+
+def world_script_errors(world: str, events: str) -> str:
+    """The diagnostics, one per line, of a :func:`world_script` that must be rejected."""
+    from rhino_bt.errors import ScenarioError
+
+    with pytest.raises(ScenarioError) as info:
+        world_script(world, events)
+    return "\n".join(str(d) for d in info.value.diagnostics)

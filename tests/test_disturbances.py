@@ -5,47 +5,33 @@ from __future__ import annotations
 import itertools
 import os
 
+from conftest import world_script, world_script_errors
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from rhino_bt.dsl import parse_script
-from rhino_bt.errors import ScenarioError
 from rhino_bt.scenario import DisturbEvent
-
-ROOT = Path(__file__).resolve().parent.parent
-SCRIPTS = ROOT / "scenarios" / "scripts"
-
-
-def script(world: str, events: str):  # type: ignore[no-untyped-def]
-    text = f"scenario: ../{world}.yaml\nduration_s: 20\ntimeline:\n{events}"
-    return parse_script(text, "t.yaml", SCRIPTS)
-
-
-def errors(world: str, events: str) -> str:
-    with pytest.raises(ScenarioError) as info:
-        script(world, events)
-    return "\n".join(str(d) for d in info.value.diagnostics)
 
 
 def test_dsl_accepts_disturb_events() -> None:
-    s = script("dining", "  - {t: 3.0, disturb: take_can, hold_s: 2.5}\n  - {t: 9.0, disturb: touch_plate}\n")
+    s = world_script("dining", "  - {t: 3.0, disturb: take_can, hold_s: 2.5}\n  - {t: 9.0, disturb: touch_plate}\n")
     assert s.timeline == (DisturbEvent(3.0, "take_can", 2.5), DisturbEvent(9.0, "touch_plate", 2.0))
-    office = script("office", "  - {t: 1.0, disturb: cover_paper, hold_s: 1.0}\n")
+    office = world_script("office", "  - {t: 1.0, disturb: cover_paper, hold_s: 1.0}\n")
     assert office.timeline == (DisturbEvent(1.0, "cover_paper", 1.0),)
 
 
 def test_dsl_rejects_bad_disturb_events() -> None:
-    assert "unknown disturbance 'take_cna' (did you mean 'take_can'?)" in errors(
+    assert "unknown disturbance 'take_cna' (did you mean 'take_can'?)" in world_script_errors(
         "dining", "  - {t: 3.0, disturb: take_cna}\n"
     )
-    assert "after the end of the run" in errors("dining", "  - {t: 30.0, disturb: take_can}\n")
-    assert "hold_s" in errors("dining", "  - {t: 3.0, disturb: take_can, hold_s: 0}\n")
-    assert "office world's paper" in errors("dining", "  - {t: 3.0, disturb: cover_paper}\n")
-    assert "hold_s belongs to intention events only" in errors("dining", "  - {t: 3.0, hand_near_s: 1, hold_s: 1}\n")
+    assert "after the end of the run" in world_script_errors("dining", "  - {t: 30.0, disturb: take_can}\n")
+    assert "hold_s" in world_script_errors("dining", "  - {t: 3.0, disturb: take_can, hold_s: 0}\n")
+    assert "office world's paper" in world_script_errors("dining", "  - {t: 3.0, disturb: cover_paper}\n")
+    rejected = world_script_errors("dining", "  - {t: 3.0, hand_near_s: 1, hold_s: 1}\n")
+    assert "hold_s belongs to intention events only" in rejected
 
 
 # ------------------------------------------------------------------------------ the acts

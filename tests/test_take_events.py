@@ -4,40 +4,25 @@ from __future__ import annotations
 
 import os
 
+from conftest import world_script, world_script_errors
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from pathlib import Path
 
-import pytest
-
-from rhino_bt.dsl import parse_script
-from rhino_bt.errors import ScenarioError
 from rhino_bt.scenario import TakeEvent
-
-SCRIPTS = Path(__file__).resolve().parent.parent / "scenarios" / "scripts"
-
-
-def script(world: str, events: str):  # type: ignore[no-untyped-def]
-    text = f"scenario: ../{world}.yaml\nduration_s: 20\ntimeline:\n{events}"
-    return parse_script(text, "t.yaml", SCRIPTS)
-
-
-def errors(world: str, events: str) -> str:
-    with pytest.raises(ScenarioError) as info:
-        script(world, events)
-    return "\n".join(str(d) for d in info.value.diagnostics)
 
 
 def test_dsl_accepts_take_events_with_a_default_wait() -> None:
-    s = script("dining", "  - {t: 3.0, take: plate, within_s: 6}\n  - {t: 9.0, take: tissue}\n")
+    s = world_script("dining", "  - {t: 3.0, take: plate, within_s: 6}\n  - {t: 9.0, take: tissue}\n")
     assert s.timeline == (TakeEvent(3.0, "plate", 6.0), TakeEvent(9.0, "tissue", 10.0))
 
 
 def test_dsl_rejects_bad_take_events() -> None:
-    assert "the robot hands over no 'plat' (did you mean 'plate'?)" in errors("dining", "  - {t: 3.0, take: plat}\n")
-    assert "'cap' is in the office world" in errors("dining", "  - {t: 3.0, take: cap}\n")
-    assert "within_s" in errors("dining", "  - {t: 3.0, take: plate, within_s: 0}\n")
-    assert "within_s belongs to take events only" in errors(
+    rejected = world_script_errors("dining", "  - {t: 3.0, take: plat}\n")
+    assert "the robot hands over no 'plat' (did you mean 'plate'?)" in rejected
+    assert "'cap' is in the office world" in world_script_errors("dining", "  - {t: 3.0, take: cap}\n")
+    assert "within_s" in world_script_errors("dining", "  - {t: 3.0, take: plate, within_s: 0}\n")
+    assert "within_s belongs to take events only" in world_script_errors(
         "dining", "  - {t: 3.0, intention: palmup, within_s: 2}\n"
     )
 
