@@ -13,10 +13,12 @@ from rhino_bt.sim.experts import ExpertPolicies
 from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN
 from rhino_bt.sim.experts.setup import _observation, _scenario
 from rhino_bt.sim.grasp import CLOSE_CMD, OPEN_CMD
-from rhino_bt.sim.world import build_world
+from rhino_bt.sim.world import TIMESTEP, build_world
 
 SUBSTEPS = 17
 MAX_JUMP_M = 0.02
+TICK_S = SUBSTEPS * TIMESTEP
+GRAVITY = 9.81
 """The most an object may move in one 30 Hz tick (it is carried at well under 0.6 m/s)."""
 
 
@@ -80,14 +82,17 @@ def test_pick_engages_on_contact_releases_on_open_and_never_teleports(kinematics
     q[H1.groups["right_hand"].slice] = HAND_OPEN
     world.set_ctrl(q)
     released = False
+    falling_s = 0.0  # a released can falls freely: per tick it may move g * t * dt more
     for _ in range(60):
         for _ in range(SUBSTEPS):
             world.step()
             if world.grasp.holding("robot_right") is None:
                 released = True
                 assert world.grasp.closure("robot_right")[0] < OPEN_CMD
+        if released:
+            falling_s += TICK_S
         pos = world.object_pos("can")
-        assert np.linalg.norm(pos - last) < MAX_JUMP_M
+        assert np.linalg.norm(pos - last) < MAX_JUMP_M + GRAVITY * falling_s * TICK_S
         last = pos
     assert released
     assert "can" not in world.held_by
