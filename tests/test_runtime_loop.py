@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "scenarios" / "scripts" / "dining_demo.yaml"
 
 LOG_FIELDS = {
-    "tick", "t", "dt_ms", "candidate", "accepted", "request", "skill", "skill_status", "plan",
+    "tick", "t", "dt_ms", "candidate", "accepted", "request", "skill", "skill_status", "progress", "phase", "plan",
     "occupancy", "state", "unsafe", "min_dist_m", "paused",
 }
 

@@ -105,3 +105,22 @@ def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person:
         ]
     )
     assert code == 0  # 1: the expect block failed (skills, results or final occupancy)
+
+
+def test_the_tick_log_says_each_experts_phase_and_progress(tmp_path: Path) -> None:
+    log_path = tmp_path / "run.jsonl"
+    script = load_script(SCRIPTS / "dining_demo.yaml")
+    run_sim(script, seconds=5.0, log_path=log_path, options=SimOptions(policies="experts"))
+    from rhino_bt.runtime.log import read_log
+
+    records = read_log(log_path)
+    picking = [r for r in records if r["skill"] == "pick_can"]
+    phases = [r["phase"] for r in picking]
+    # pick_can raises the right hand, rises over the table, goes above the can, then waving
+    # interrupts it: place_can, its reverse, takes over
+    assert phases[0] == "raise_right" and "above" in phases
+    assert all(0.0 <= r["progress"] <= 1.0 for r in picking)
+    assert [r["progress"] for r in picking] == sorted(r["progress"] for r in picking)  # never goes back
+    idle = [r for r in records if r["skill"] == "idle"]
+    assert idle and all(r["progress"] is None for r in idle)  # idle never ends: no progress
+    assert idle[0]["phase"] == "rest"

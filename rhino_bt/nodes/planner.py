@@ -108,6 +108,10 @@ class SkillRun:
     origin: State
     start_pose: np.ndarray | None = None
     elapsed_s: float = 0.0
+    progress: float | None = None
+    """The policy's last progress (the tick log's ``progress``)."""
+    phase: str | None = None
+    """The policy's last phase (the tick log's ``phase``)."""
     end_tick: int | None = None
     end_t: float | None = None
     result: SkillResult | None = None

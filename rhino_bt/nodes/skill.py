@@ -135,6 +135,7 @@ class SkillLeaf(RhinoBehaviour):
         if bad is not None:
             return self._fail(planner, bad)
         self.bb.command.set(Command(out.q, source=self.skill.name))
+        run.progress, run.phase = out.progress, out.phase
         result = planner.outcome(self.skill, self.success, run, out.progress, self.bb.intent.get())
         return Status.RUNNING if result is None else self._end(planner, result)
 

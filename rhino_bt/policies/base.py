@@ -74,10 +74,13 @@ class PolicyOutput:
     Args:
         q: joint targets for the whole robot, in the profile's order.
         progress: how far the skill is, in [0, 1], or None when the policy cannot tell.
+        phase: what the policy is doing now, in a word (a scripted expert's phase, ``lift``),
+            for the tick log; None when it does not say.
     """
 
     q: np.ndarray
     progress: float | None
+    phase: str | None = None
 
 
 class Policy(Protocol):

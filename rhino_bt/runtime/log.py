@@ -10,6 +10,8 @@ Fields of every line:
 - ``refused``: the intention refused (or dropped) on this tick, or null; the summary has why.
 - ``request``: the current request (the last accepted intention), or null.
 - ``skill``, ``skill_status``: the running skill and its status (``RUNNING`` ...), or null.
+- ``progress``, ``phase``: the running skill's policy's last progress (null when it cannot
+  tell) and what it is doing in a word (a scripted expert's phase, e.g. ``lift``, or null).
 - ``plan``: the skills still to run for the owner.
 - ``occupancy``: what each hand holds; ``state``: the world-state values.
 - ``unsafe``, ``min_dist_m``, ``nearest_pair``, ``paused``: the safety supervisor's verdict:

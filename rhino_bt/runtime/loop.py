@@ -240,6 +240,8 @@ class TickLoop:
             "skill": active.skill if active else None,
             "skill_status": "RUNNING" if active else None,
             "role": active.role.value if active else None,
+            "progress": None if active is None or active.progress is None else round(active.progress, 4),
+            "phase": active.phase if active else None,
             "plan": list(planner.plan),
             "occupancy": {h: state[h] for h in scenario.hands},
             "state": {v: state[v] for v in scenario.state},

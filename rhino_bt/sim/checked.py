@@ -50,4 +50,4 @@ class SuccessCheckedPolicy:
         check = SUCCESS_CHECKS.get(self._skill.name)
         if check is None:
             return out
-        return PolicyOutput(out.q, 1.0 if check(self.world, self._start) else 0.0)
+        return PolicyOutput(out.q, 1.0 if check(self.world, self._start) else 0.0, out.phase)

@@ -441,7 +441,7 @@ class ScriptedExpert:
             raise RuntimeError("step() before reset()")
         self._react(t)
         if self._reaction is not None and self._reaction.mode == "freeze":
-            return PolicyOutput(self._cmd.copy(), self._progress())
+            return PolicyOutput(self._cmd.copy(), self._progress(), self.phase_name)
         if self._run is None and not self._finished and self._reaction is None:
             self._next(t)
         run = self._run
@@ -461,7 +461,14 @@ class ScriptedExpert:
                 if until is None or until() or after >= run.phase.wait_s + run.phase.hold_s:
                     self.done_phases += 1
                     self._run = None
-        return PolicyOutput(self.profile.clamp(self._cmd), self._progress())
+        return PolicyOutput(self.profile.clamp(self._cmd), self._progress(), self.phase_name)
+
+    @property
+    def phase_name(self) -> str | None:
+        """The phase running now (a reaction's while it reacts), or None when the plan is done."""
+        if self.reacting is not None and (self._run is None or not self._run.phase.name.startswith("withdraw")):
+            return f"reaction:{self.reacting}"
+        return self._run.phase.name if self._run is not None else None
 
     def _progress(self) -> float:
         if self.success():
@@ -564,7 +571,7 @@ class TableClearance(ScriptedExpert):
     def step(self, inputs: PolicyInput) -> PolicyOutput:
         """The clearing moves; no progress."""
         out = super().step(inputs)
-        return PolicyOutput(out.q, None)
+        return PolicyOutput(out.q, None, out.phase)
 
     @property
     def finished(self) -> bool:
@@ -591,7 +598,7 @@ class ClearingIdle(TableClearance):
         """The phases; the idle pose follows what the hands hold."""
         self._occupancy = dict(inputs.occupancy)
         out = super().step(inputs)
-        return PolicyOutput(out.q, None)
+        return PolicyOutput(out.q, None, out.phase)
 
 
 def carry_reach(

@@ -273,7 +273,7 @@ class MotionExpert:
         limit = SPEED_MARGIN * self.profile.velocity * dt
         move = np.clip(self._smooth + self._offset - self._q, -limit, limit)
         self._q = self.profile.clamp(self._q + move)
-        return PolicyOutput(q=self._q.copy(), progress=None)
+        return PolicyOutput(q=self._q.copy(), progress=None, phase=self.skill)
 
     # ------------------------------------------------------------------ helpers
 
