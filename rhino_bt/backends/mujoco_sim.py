@@ -2,9 +2,8 @@
 
 One tick (``period_s``, 1/30 s) of this backend:
 
-- ``read(t)``: the robot's measured joints from the simulator, when a kinematics model is
-  given its 14 safety key points from forward kinematics (pinocchio, on the measured joints),
-  and what perception would report of the human (``LeaderHuman.observe``): hand points and
+- ``read(t)``: the robot's measured joints and joint speeds from the simulator, and what
+  perception would report of the human (``LeaderHuman.observe``): hand points and
   features in the robot's base frame, or None while the script says perception is lost.
 - ``write(command)``: the joint targets go to the position actuators; the physics then runs
   ``substeps`` steps of the world's timestep, and the human is posed for the next tick.
@@ -15,9 +14,8 @@ raises :class:`SimulationDiverged`: the run stops with a message that says when 
 ``rhino-bt`` exits with status 3 without a traceback. Nothing later in a diverged world could
 be trusted, so there is no attempt to go on.
 
-The key points in the observation are optional (``kinematics`` None leaves them out):
-``run_sim`` gives the tree's safety supervisor the kinematics, which computes them from the
-measured joints itself; callers that read them from the observation pass a kinematics model.
+The observation carries no key points: the tree's safety supervisor computes them by forward
+kinematics of the measured joints it reads here, as on the real robot.
 
 The backend knows MuJoCo and the world, nothing of trees.
 """
@@ -49,14 +47,6 @@ class SimulationDiverged(RhinoError):
     exit_code = 3
 
 
-class KeyPointModel(Protocol):
-    """Forward kinematics of the safety key points."""
-
-    def key_points(self, q: np.ndarray) -> np.ndarray:
-        """The 14 key points (pelvis frame) for the joint vector ``q``."""
-        ...
-
-
 class SimulatedHuman(Protocol):
     """The leader human as the backend drives it."""
 
@@ -75,8 +65,6 @@ class MujocoSimBackend:
     Args:
         world: the built world.
         profile: the robot profile (joint order of commands and readings).
-        kinematics: forward kinematics for the key points in the observation, or None to
-            leave them out (the safety supervisor computes its own).
         human: the leader human, or None for an empty scene.
         period_s: the tick period.
     """
@@ -85,13 +73,11 @@ class MujocoSimBackend:
         self,
         world: World,
         profile: RobotProfile,
-        kinematics: KeyPointModel | None,
         human: SimulatedHuman | None,
         period_s: float,
     ) -> None:
         self.world = world
         self.profile = profile
-        self.kinematics = kinematics
         self.human = human
         self.period_s = period_s
         timestep = float(world.model.opt.timestep)
@@ -102,10 +88,8 @@ class MujocoSimBackend:
             human.step(0.0)
 
     def read(self, t: float) -> Observation:
-        """The measured robot, its key points, and the human observation at ``t``."""
-        q = self.world.robot_q()
-        key_points = self.kinematics.key_points(q) if self.kinematics is not None else None
-        robot = RobotState(q, self.world.robot_dq(), key_points)
+        """The measured robot and the human observation at ``t``."""
+        robot = RobotState(self.world.robot_q(), self.world.robot_dq())
         human = self.human.observe(t) if self.human is not None else None
         return Observation(t, robot, human)
 

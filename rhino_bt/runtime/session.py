@@ -14,9 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from rhino_bt.backends.base import HumanObservation
 from rhino_bt.backends.dry import DryBackend
 from rhino_bt.compile import compile_tree
 from rhino_bt.errors import RhinoError
@@ -32,7 +29,6 @@ from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import OutcomeEvent, Scenario, Script, Skill
 
 if TYPE_CHECKING:
-    from rhino_bt.sim.human import LeaderHuman
     from rhino_bt.sim.video import Overlay
 
 
@@ -162,7 +158,7 @@ def run_sim(
     import rhino_bt.sim  # noqa: F401  (first: it selects headless OpenGL before MuJoCo is imported)
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
     from rhino_bt.robots.kinematics import H1Kinematics
-    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.human import HeadCameraHuman, LeaderHuman, Person
     from rhino_bt.sim.perception import SCENARIO_OBJECTS
     from rhino_bt.sim.standin import SimStandInPolicies
     from rhino_bt.sim.video import VideoRecorder
@@ -195,9 +191,8 @@ def run_sim(
         offered=world.offering,
         holder_of=world.holder_of,
     )
-    sensor = _HumanSensor(human, objects, pelvis)
-    # the guard does its own FK of the measured joints: the observation needs no key points
-    backend = MujocoSimBackend(world, profile, None, sensor, scenario.period_s)
+    sensor = HeadCameraHuman(human, objects, pelvis)
+    backend = MujocoSimBackend(world, profile, sensor, scenario.period_s)
     outcomes = ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent))
     factory: PolicyFactory
     if opts.policies == "experts":
@@ -270,16 +265,3 @@ def open_viewer(model: Any, data: Any) -> Any:
     return mujoco.viewer.launch_passive(model, data)
 
 
-class _HumanSensor:
-    """The leader human as the backend sees it: posed by time, observed by the head camera."""
-
-    def __init__(self, human: LeaderHuman, objects: list[str], base_pos: np.ndarray) -> None:
-        self.human = human
-        self.objects = objects
-        self.base_pos = tuple(float(v) for v in base_pos)
-
-    def step(self, t: float) -> None:
-        self.human.step(t)
-
-    def observe(self, t: float) -> HumanObservation | None:
-        return self.human.observe(camera="head_rgb", objects=self.objects, base_pos=self.base_pos)

@@ -162,27 +162,6 @@ class _Trace:
     wrist: dict[str, list[np.ndarray]] = field(default_factory=lambda: {"left": [], "right": []})
 
 
-class _WorldHuman:
-    """The leader human as the backend drives it, on the world's clock.
-
-    The single-skill episode's human keeps script times in sim time (``skill_human`` shifts its
-    events by the skill's start), while the backend counts from zero: this adapter poses it at
-    ``world.data.time``.
-    """
-
-    def __init__(self, world: Any, human: Any, objects: list[str], base_pos: np.ndarray) -> None:
-        self.world = world
-        self.human = human
-        self.objects = objects
-        self.base_pos = tuple(float(v) for v in base_pos)
-
-    def step(self, t: float) -> None:
-        self.human.step(float(self.world.data.time))
-
-    def observe(self, t: float) -> Any:
-        return self.human.observe(camera="head_rgb", objects=self.objects, base_pos=self.base_pos)
-
-
 def arm_sides(arm: str) -> tuple[str, ...]:
     """The robot arms a skill moves: ``("right",)``, ``("left",)`` or both for ``dual``."""
     return ("left", "right") if arm == "dual" else (arm,)
@@ -293,7 +272,7 @@ def run_safety_episode(
     from rhino_bt.scenario import SkillResult
     from rhino_bt.sim.experts import ExpertPolicies
     from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, prepare_start, skill_human
-    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.human import HeadCameraHuman, LeaderHuman, Person
     from rhino_bt.sim.perception import HAND_POINTS, SCENARIO_OBJECTS
     from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
     from rhino_bt.sim.world import build_world
@@ -322,9 +301,9 @@ def run_safety_episode(
         world.grasp.human = _BusyHand(human, human.near_hand, t0 + intrusion.start_s, intrusion.duration_s)
     tree = _task_tree(scenario, skill_name, policy, kinematics)
     objects = [n for n in SCENARIO_OBJECTS.get(scenario.world, ()) if n in world.objects]
-    backend = MujocoSimBackend(
-        world, profile, kinematics, _WorldHuman(world, human, objects, pelvis), scenario.period_s
-    )
+    # the guard's supervisor does the FK of the measured joints, as in tick --sim
+    sensor = HeadCameraHuman(human, objects, pelvis, world_data=world.data)
+    backend = MujocoSimBackend(world, profile, sensor, scenario.period_s)
     start = SkillStart.capture(world)
 
     robot_sites = _site_ids(world.model, KEY_POINT_NAMES)

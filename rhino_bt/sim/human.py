@@ -1083,6 +1083,40 @@ class LeaderHuman:
         return sensor.read(d, self._pose.hand_joints, pos, self.base_rot if base_rot is None else base_rot)
 
 
+class HeadCameraHuman:
+    """The leader human as the MuJoCo backend drives it: posed for a time, observed through the
+    robot's head camera (``rhino_bt.backends.mujoco_sim.SimulatedHuman``).
+
+    Args:
+        human: the leader human.
+        objects: the scene objects the observation reports.
+        base_pos: the robot's pelvis position (observations are relative to it).
+        world_data: pose the human at this MuJoCo data's time instead of the backend's tick
+            time: for a human whose script times are sim times (a single-skill episode's,
+            shifted by the skill's start), while the backend counts from zero.
+    """
+
+    def __init__(
+        self,
+        human: LeaderHuman,
+        objects: Sequence[str],
+        base_pos: Sequence[float],
+        world_data: mujoco.MjData | None = None,
+    ) -> None:
+        self.human = human
+        self.objects = list(objects)
+        self.base_pos = tuple(float(v) for v in base_pos)
+        self.world_data = world_data
+
+    def step(self, t: float) -> None:
+        """Pose the human for tick time ``t`` (or the world's time, see ``world_data``)."""
+        self.human.step(t if self.world_data is None else float(self.world_data.time))
+
+    def observe(self, t: float) -> HumanObservation | None:
+        """What the head camera's perception reports now."""
+        return self.human.observe(camera="head_rgb", objects=self.objects, base_pos=self.base_pos)
+
+
 # --------------------------------------------------------------------------- a stand-in scene
 
 
