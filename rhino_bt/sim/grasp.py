@@ -20,7 +20,8 @@ constraint**, named as such and engaged only by physical conditions:
     human) when the human's palm comes within :data:`HUMAN_TAKE_M` of it (the human's geoms
     have no contacts, so distance stands in for touch) and that hand is free (the
     ``LeaderHuman``'s ``busy_hands``: not carrying anything, no prop such as the cheers
-    bottle, no touching disturbance such as ``touch_plate`` under way), or when the
+    bottle, no touching disturbance such as ``touch_plate`` under way, not the hand reaching in
+    during a ``hand_near`` event), or when the
     ``LeaderHuman`` attaches it (a ``take_can`` / ``snatch_sponge``
     disturbance). Then ``held_by`` names the human hand and the robot's weld is released at
     once (the two never fight over the object); that robot hand engages on the object again

@@ -607,6 +607,7 @@ class LeaderHuman:
         self._t = 0.0
         self._shown = "idle"
         self._props_shown: set[str] = set()
+        self._reaching_in = False
         self._pose = self._rest(0.0)
         for name, hand in (holding or {}).items():
             self.attach(name, hand)
@@ -744,10 +745,14 @@ class LeaderHuman:
     @property
     def busy_hands(self) -> set[str]:
         """The hands that hold something at the last ``step``: a carried object or a shown prop
-        (the bottle or the phone, in the right hand). A busy hand takes nothing from the robot."""
+        (the bottle or the phone, in the right hand), and the hand that reaches in during a
+        ``hand_near`` event (an intrusion, not a hand-over). A busy hand takes nothing from the
+        robot."""
         busy = {h.hand for h in self._held.values()}
         if self._props_shown:
             busy.add("right")
+        if self._reaching_in:
+            busy.add(self.near_hand)
         return busy
 
     def step(self, t: float) -> None:
@@ -776,8 +781,10 @@ class LeaderHuman:
                 shown, best = span.label, w
             if span.label in props:
                 props[span.label] = max(props[span.label], w)
+        self._reaching_in = False
         for i, span in enumerate(self._spans):
             if span.kind == "near" and span.start <= t < span.end:
+                self._reaching_in = True
                 w = self._weight(i, span, t)
                 if w > 0.0:
                     point = DEFAULT_ROBOT_POINT if self.robot_point_fn is None else self.robot_point_fn()

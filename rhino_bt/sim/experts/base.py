@@ -34,7 +34,7 @@ from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import PolicyInput, PolicyOutput
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-from rhino_bt.scenario import Skill
+from rhino_bt.scenario import EMPTY, Skill
 from rhino_bt.sim.standin import look_at, solve_reach
 from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import World
@@ -63,6 +63,12 @@ HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky
 RETRACT_X = 0.12
 """A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
 back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
+HEAD_SPEED = 0.5
+"""The share of its velocity limit the head may always use: a slow arm move's ``speed`` would
+stretch a long look (a 1.7 rad turn from the human to the plate stack: 3.9 s at 0.15)."""
+CARRY_TOL_M = 0.03
+""":func:`carry_reach` tries the seed poses when the held object's centre stays this far from
+its target (m)."""
 IK_TOL_M = 0.01
 """An IK solution this close to its target (m) is taken without trying other seeds."""
 _IK_SEEDS = (
@@ -254,7 +260,18 @@ class ScriptedExpert:
                 q = self.reach(q, side, np.array([RETRACT_X - 0.07, palm[1], palm[2]]))
                 yield Phase(f"retract_{side}", q, min_s=0.4, speed=0.3)
             if palm[2] < RAISE_Z:
-                q = self.reach(q, side, self.raise_point(side))
+                raised = self.reach(q, side, self.raise_point(side))
+                hit = self.line_hits(q, raised, side, self.object_boxes(), ends=True)
+                if hit:
+                    # an object right behind the table's edge: the hanging arm's swing up would
+                    # sweep the fingers through it, so the hand rises behind the edge first
+                    log.info(
+                        "%s: raise_%s would sweep %s: up behind the edge first", self.skill_name, side, ", ".join(hit)
+                    )
+                    behind = self.raise_point(side) - np.array([0.13, 0.0, 0.0])
+                    q = self.reach(q, side, behind)
+                    yield Phase(f"raise_behind_{side}", q, min_s=0.6)
+                q = raised
                 yield Phase(f"raise_{side}", q, min_s=0.6)
 
     def raise_point(self, side: str) -> np.ndarray:
@@ -337,29 +354,33 @@ class ScriptedExpert:
         points: np.ndarray = np.array([frames[n][:3, 3] for n in names]) + self.pelvis
         return points
 
-    def sweeps(self, q0: np.ndarray, q1: np.ndarray, side: str) -> list[str]:
-        """The free objects the ``side`` hand would touch on the joint-space move ``q0`` -> ``q1``.
-
-        An object is left out when the move goes to it on purpose (the hand ends the move
-        touching it, or over it: within :data:`TRANSIT_FAR_M` of its footprint) or when a hand
-        holds it.
-        """
+    def object_boxes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """Each free object no hand holds, with the corners of its bounding box grown by
+        :data:`SWEEP_MARGIN_M` (world; the footprint is its larger half-extent, any turn)."""
         boxes = []
-        end = self.hand_points(q1, side)
-        goal = self.palm_of(q1, side)[:2]
         for name, obj in self.world.objects.items():
             if obj.kind != "free" or name in self.world.held_by:
                 continue
             centre = self.world.object_pos(name)
             half = float(max(obj.half_size[0], obj.half_size[1])) + SWEEP_MARGIN_M
-            lo = centre - np.array([half, half, obj.half_size[2] + SWEEP_MARGIN_M])
-            hi = centre + np.array([half, half, obj.half_size[2] + SWEEP_MARGIN_M])
-            over = float(np.linalg.norm(goal - centre[:2])) <= half + TRANSIT_FAR_M
-            if over or np.any(np.all((end >= lo) & (end <= hi), axis=1)):
-                continue
-            boxes.append((name, lo, hi))
+            grow = np.array([half, half, obj.half_size[2] + SWEEP_MARGIN_M])
+            boxes.append((name, centre - grow, centre + grow))
+        return boxes
+
+    def line_hits(
+        self,
+        q0: np.ndarray,
+        q1: np.ndarray,
+        side: str,
+        boxes: list[tuple[str, np.ndarray, np.ndarray]],
+        ends: bool = False,
+    ) -> list[str]:
+        """The ``boxes`` (:meth:`object_boxes`) a ``side`` hand point passes through on the
+        minimum-jerk joint-space move ``q0`` -> ``q1`` (:data:`SWEEP_SAMPLES` points; the end
+        pose counts too when ``ends``)."""
         hit: list[str] = []
-        for s in np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:-1]:
+        samples = np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:] if ends else np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:-1]
+        for s in samples:
             w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
             pts = self.hand_points(q0 + w * (q1 - q0), side)
             for name, lo, hi in boxes:
@@ -367,10 +388,31 @@ class ScriptedExpert:
                     hit.append(name)
         return hit
 
+    def sweeps(self, q0: np.ndarray, q1: np.ndarray, side: str) -> list[str]:
+        """The free objects the ``side`` hand would touch on the joint-space move ``q0`` -> ``q1``.
+
+        An object is left out when the move goes to it on purpose (the hand ends the move
+        touching it, or over it: within :data:`TRANSIT_FAR_M` of its footprint), when the move
+        leaves it (the hand touches it where the move starts: it has just let go of it) or when
+        a hand holds it.
+        """
+        boxes = []
+        start, end = self.hand_points(q0, side), self.hand_points(q1, side)
+        goal = self.palm_of(q1, side)[:2]
+        for name, lo, hi in self.object_boxes():
+            centre, half = (lo + hi) / 2.0, float(hi[0] - lo[0]) / 2.0
+            over = float(np.linalg.norm(goal - centre[:2])) <= half + TRANSIT_FAR_M
+            touched = np.any(np.all((end >= lo) & (end <= hi), axis=1))
+            leaving = np.any(np.all((start >= lo) & (start <= hi), axis=1))
+            if over or touched or leaving:
+                continue
+            boxes.append((name, lo, hi))
+        return self.line_hits(q0, q1, side, boxes)
+
     def detour_phases(self, q: np.ndarray, phase: Phase) -> Iterator[Phase]:
         """Before a move across the table that would sweep a hand through an object: that hand
-        up to :data:`TRANSIT_Z` where it is, then across at that height over the move's goal
-        (``detour_up_<side>``, ``detour_over_<side>``); the phase then comes straight down."""
+        up to :data:`TRANSIT_Z` where it is, then along a line at that height over the move's
+        goal (``detour_up_<side>``, ``detour_over_<side>_<i>``); the phase then comes straight down."""
         for side in self.arms:
             palm0, palm1 = self.palm_of(q, side), self.palm_of(phase.target, side)
             if float(np.linalg.norm(palm1[:2] - palm0[:2])) <= TRANSIT_FAR_M:
@@ -383,8 +425,11 @@ class ScriptedExpert:
             if palm0[2] < high - 0.02:
                 q = self.reach(q, side, np.array([palm0[0], palm0[1], high]))
                 yield Phase(f"detour_up_{side}", q, min_s=0.4, speed=0.3)
-            q = self.reach(q, side, np.array([palm1[0], palm1[1], high]))
-            yield Phase(f"detour_over_{side}", q, min_s=0.5, speed=0.3)
+            # along a line at that height: one joint-space move sags in the middle, and what
+            # the hand holds hangs below it
+            for step in self.palm_line(q, side, np.array([palm1[0], palm1[1], high]), f"detour_over_{side}", 0.1):
+                q = step.target
+                yield step
 
     def _next(self, t: float) -> None:
         assert self._plan is not None
@@ -397,11 +442,13 @@ class ScriptedExpert:
         self._run = _Run(phase, self._cmd.copy(), t, self._duration(phase))
 
     def _duration(self, phase: Phase) -> float:
-        """The move's duration: every arm and head joint within ``speed`` x its limit, fingers
-        within their (low) limit."""
+        """The move's duration: every arm joint within ``speed`` x its limit, the head within
+        :data:`HEAD_SPEED` x its limit at least, fingers within their (low) limit."""
         speed = np.full(self.profile.n_joints, phase.speed)
         for side in ("left", "right"):
             speed[self.profile.groups[f"{side}_hand"].slice] = 1.0
+        head = self.profile.groups["head"].slice
+        speed[head] = np.maximum(speed[head], HEAD_SPEED)
         span = np.abs(phase.target - self._cmd) / (self.profile.velocity * speed)
         return max(phase.min_s, float(span.max()) if span.size else 0.0)
 
@@ -555,7 +602,16 @@ class TableClearance(ScriptedExpert):
                 # straight up first: a held plate's rim reaches past the palm, and a move up and
                 # back at once drags it through what stands beside it
                 if palm[2] < TRANSIT_Z - 0.02:
-                    q = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
+                    up = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
+                    hit = self.line_hits(q, up, side, self.object_boxes(), ends=True)
+                    if hit:
+                        # something stands over the hand (the cap on its rack): back out under it
+                        log.info("%s: up_%s would hit %s: back first", self.skill_name, side, ", ".join(hit))
+                        q = self.reach(q, side, np.array([0.08, palm[1], palm[2]]))
+                        yield Phase(f"back_{side}", q, min_s=0.5, speed=0.3)
+                        palm = self.palm_of(q, side)
+                        up = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
+                    q = up
                     yield Phase(f"up_{side}", q, min_s=0.4, speed=0.3)
                 q = self.reach(q, side, np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)]))
                 yield Phase(f"clear_{side}", q, min_s=0.5, speed=0.3)
@@ -583,6 +639,10 @@ class ClearingIdle(TableClearance):
     """Idle in the simulation (rule 9), reached without sweeping the table: the
     :class:`TableClearance` moves, then the joints go to the profile's idle pose for what the
     hands hold, and stay there. No progress: idle never ends.
+
+    A hand that holds an object stays where the clearing moves left it, fingers as they are:
+    the profile's hanging arm would bring a held plate's rim down onto the table's edge and drag
+    it there.
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -592,6 +652,11 @@ class ClearingIdle(TableClearance):
     def plan(self) -> Iterator[Phase]:
         yield from self.clear_phases()
         rest = self.profile.idle_pose(self._occupancy)
+        for side in self.arms:
+            if self._occupancy.get(side, EMPTY) != EMPTY:
+                for group in (f"{side}_arm", f"{side}_hand"):
+                    sl = self.profile.groups[group].slice
+                    rest[sl] = self._cmd[sl]
         yield Phase("rest", rest, min_s=0.6, speed=0.3, until=lambda: False, wait_s=math.inf)
 
     def step(self, inputs: PolicyInput) -> PolicyOutput:
@@ -599,6 +664,24 @@ class ClearingIdle(TableClearance):
         self._occupancy = dict(inputs.occupancy)
         out = super().step(inputs)
         return PolicyOutput(out.q, None, out.phase)
+
+
+def _held_in_palm(expert: ScriptedExpert, side: str, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(palm rotation now, the held object ``name``'s centre and its z axis in the ``side`` palm's
+    frame), as the grasp weld holds it now (world state)."""
+    w = expert.world
+    rot = w.data.site_xmat[w.model.site(f"{side}_palm").id].reshape(3, 3)
+    rel = rot.T @ (expert.obj(name) - w.palm_pos(side))
+    zrel = rot.T @ w.data.xmat[w.objects[name].body_id].reshape(3, 3)[:, 2]
+    return rot, rel, zrel
+
+
+def carried_centre(expert: ScriptedExpert, q: np.ndarray, side: str, name: str) -> np.ndarray:
+    """Where the held object ``name``'s centre would be with the joints at ``q`` (world)."""
+    _, rel, _ = _held_in_palm(expert, side, name)
+    f = expert.kinematics.link_frames(q)[f"{side}_palm"]
+    out: np.ndarray = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
+    return out
 
 
 def carry_reach(
@@ -619,10 +702,8 @@ def carry_reach(
     (numerical Jacobian of the forward kinematics) for the object's centre, and, with ``level``
     > 0, for its z axis to point up (weight ``level`` m per unit of the axis' tilt).
     """
-    w, prof = expert.world, expert.profile
-    rot = w.data.site_xmat[w.model.site(f"{side}_palm").id].reshape(3, 3)
-    rel = rot.T @ (expert.obj(name) - w.palm_pos(side))
-    zrel = rot.T @ w.data.xmat[w.objects[name].body_id].reshape(3, 3)[:, 2]
+    prof = expert.profile
+    rot, rel, zrel = _held_in_palm(expert, side, name)
     goal = np.asarray(target, dtype=float)
     sl = prof.arm_group(side).slice
     frame = f"{side}_palm"
@@ -636,24 +717,41 @@ def carry_reach(
         out: np.ndarray = res
         return out
 
-    q = expert.reach(q, side, goal - rot @ rel)
-    best, best_e = q.copy(), float(np.linalg.norm(residual(q)))
-    eps = 1e-4
-    for _ in range(iterations):
-        r = residual(q)
-        e = float(np.linalg.norm(r))
-        if e < best_e:
-            best, best_e = q.copy(), e
-        if e < 2e-3:
-            break
-        jac = np.zeros((r.size, 5))
-        for j, k in enumerate(range(sl.start, sl.stop)):
-            dq = q.copy()
-            dq[k] += eps
-            jac[:, j] = (residual(dq) - r) / eps
-        step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-4 * np.eye(r.size), r)
-        q = q.copy()
-        q[sl] -= np.clip(step, -0.2, 0.2)
-        q = prof.clamp(q)
+    def solve(q: np.ndarray) -> tuple[np.ndarray, float]:
+        q = expert.reach(q, side, goal - rot @ rel)
+        best, best_e = q.copy(), float(np.linalg.norm(residual(q)))
+        eps = 1e-4
+        for _ in range(iterations):
+            r = residual(q)
+            e = float(np.linalg.norm(r))
+            if e < best_e:
+                best, best_e = q.copy(), e
+            if e < 2e-3:
+                break
+            jac = np.zeros((r.size, 5))
+            for j, k in enumerate(range(sl.start, sl.stop)):
+                dq = q.copy()
+                dq[k] += eps
+                jac[:, j] = (residual(dq) - r) / eps
+            step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-4 * np.eye(r.size), r)
+            q = q.copy()
+            q[sl] -= np.clip(step, -0.2, 0.2)
+            q = prof.clamp(q)
+        return best, best_e
+
+    best, best_e = solve(q)
+    if float(np.linalg.norm(residual(best)[:3])) > CARRY_TOL_M:
+        # stuck on the arm's branch from q (a held plate far out at the stack): the seed poses
+        # too; the closest to the goal wins, and among near-equals the one nearest q
+        sign = np.ones(5) if side == "left" else np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+        cands = [(best_e, best)]
+        for seed in _IK_SEEDS:
+            q0 = q.copy()
+            q0[sl] = seed * sign
+            cand, e = solve(q0)
+            cands.append((e, cand))
+        ok = max(min(e for e, _ in cands), CARRY_TOL_M)
+        near = [(float(np.linalg.norm(c[sl] - q[sl])), i) for i, (e, c) in enumerate(cands) if e <= ok]
+        best = cands[min(near)[1]][1]
     out: np.ndarray = best
     return out

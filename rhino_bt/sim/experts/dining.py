@@ -24,7 +24,17 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN, RAISE_Z, Phase, Reaction, ScriptedExpert, carry_reach
+from rhino_bt.sim.experts.base import (
+    CARRY_TOL_M,
+    HAND_CLOSED,
+    HAND_OPEN,
+    RAISE_Z,
+    Phase,
+    Reaction,
+    ScriptedExpert,
+    carried_centre,
+    carry_reach,
+)
 from rhino_bt.sim.experts.manipulation import PlaceExpert, human_hand_points
 from rhino_bt.sim.success import STACK_TOP_Z
 
@@ -274,9 +284,23 @@ class PlacePlateToStack(PlaceExpert):
         q = self.look(self.q(), spot)
         q = carry_reach(self, q, side, "plate", np.array([plate[0], plate[1], spot[2] + 0.22]), level=0.3)
         yield Phase("lift", q, min_s=0.6, speed=0.15)
-        q = carry_reach(self, q, side, "plate", spot + _UP * 0.22, level=0.3)
-        yield Phase("over", q, min_s=1.0, speed=0.15)
-        q = carry_reach(self, q, side, "plate", spot + _UP * 0.01, level=0.3)
+        over_at, down_at = spot + _UP * 0.22, spot + _UP * 0.01
+        over = carry_reach(self, q, side, "plate", over_at, level=0.3)
+        down = carry_reach(self, over, side, "plate", down_at, level=0.3)
+        miss = float(np.linalg.norm(carried_centre(self, down, side, "plate") - down_at))
+        for start, level in ((q, 0.3), (over, 0.1), (q, 0.1)):
+            if miss <= CARRY_TOL_M:
+                break
+            # the pose over the stack lies on a branch of the arm that does not reach down to
+            # it, or the grasp leaves the stack at the edge of the arm's reach: the pose on the
+            # stack from the lift, then less level (the check allows 20 degrees of tilt)
+            d = carry_reach(self, start, side, "plate", down_at, level=level)
+            m = float(np.linalg.norm(carried_centre(self, d, side, "plate") - down_at))
+            if m < miss:
+                down, miss = d, m
+                over = carry_reach(self, d, side, "plate", over_at, level=level)
+        yield Phase("over", over, min_s=1.0, speed=0.15)
+        q = down
         yield Phase("down", q, min_s=0.8, speed=0.08)
         q = self.hand(q, side, HAND_OPEN)
         yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)

@@ -20,6 +20,7 @@ from rhino_bt.sim.experts.base import (
     _IK_SEEDS,
     HAND_CLOSED,
     HAND_OPEN,
+    TRANSIT_FAR_M,
     Phase,
     Reaction,
     ScriptedExpert,
@@ -107,6 +108,10 @@ class PickExpert(ScriptedExpert):
         yield Phase("lift", q, min_s=0.8, speed=0.15, until=self.success, wait_s=1.0)
 
 
+ACROSS_M = 0.16
+"""A place that crosses the table carries the object at least this high over its spot (m)."""
+
+
 class PlaceExpert(ScriptedExpert):
     """Put a held object down on the table at its layout place: over it, down, open, up (only
     up and back, the hand open, when the hand holds nothing: the reverse of a pick interrupted
@@ -135,11 +140,26 @@ class PlaceExpert(ScriptedExpert):
         offset = self.world.palm_pos(side) - self.obj(name)  # palm relative to the object
         spot = self.spot()
         q = self.look(self.q(), spot)
+        crossing = float(np.linalg.norm(self.obj(name)[:2] - spot[:2])) > TRANSIT_FAR_M
         for phase in self.transit_phases(q, side, spot + offset):
             q = phase.target
             yield phase
         # the held object turns with the palm (a motion or a brushing may have turned it): solve
         # for the object's own centre, kept upright
+        if crossing:
+            # across along a line, high: one joint-space move from the hand's place to the spot
+            # sags and brings the held object's underside through the tops of the objects there
+            # (unless the line meets something standing high there: the cap on its rack)
+            high = max(float(self.palm_of(q, side)[2]), float(spot[2] + offset[2]) + ACROSS_M)
+            goal = np.array([spot[0] + offset[0], spot[1] + offset[1], high])
+            steps, here, boxes = list(self.palm_line(q, side, goal, "across", 0.1)), q, self.object_boxes()
+            clear = True
+            for step in steps:
+                clear = clear and not self.line_hits(here, step.target, side, boxes, ends=True)
+                here = step.target
+            for step in steps if clear else ():
+                q = step.target
+                yield step
         q = carry_reach(self, q, side, name, spot + _UP * 0.10, level=0.3)
         yield Phase("over", q, min_s=0.8)
         q = carry_reach(self, q, side, name, spot + _UP * 0.005, level=0.3)
