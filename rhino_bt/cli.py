@@ -29,8 +29,11 @@ examples:
   rhino-bt tick scenarios/dining.yaml --dry --script my_timeline.yaml --log run.jsonl
       play another timeline against the scenario and keep the JSON-lines tick log
   rhino-bt tick --sim
-      the dining demo in the MuJoCo simulation (H1 upper body, scripted leader human),
-      headless, as fast as the machine goes; prints the summary
+      the dining demo in the MuJoCo simulation (H1 upper body, scripted leader human, the
+      scripted expert skills), headless, as fast as the machine goes; prints the summary
+  rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --policies standin --check
+      the same with the reach stand-ins: each skill reaches toward its object and back on
+      the clock, nothing is grasped
   rhino-bt tick scenarios/scripts/office_demo.yaml --sim --check --video office.mp4
       the office demo in simulation, checked, with a video (head camera | third person)
   rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --layout 3 --person 11 --ood
@@ -191,8 +194,9 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sim.add_argument("--video", metavar="FILE.mp4", help="write a video: head camera and third person, 30 fps")
     sim.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (needs a display)")
     sim.add_argument(
-        "--policies", choices=("standin", "experts"), default="standin",
-        help="standin: reach toward the object and back, timed (default); experts: the scripted experts",
+        "--policies", choices=("experts", "standin"), default="experts",
+        help="experts: the scripted experts, grasping through the physics (default); standin: reach "
+        "toward the object and back, timed, nothing grasped",
     )
     robot = p.add_argument_group("the robot over DDS (--robot h1; needs pip install '.[h1]')")
     robot.add_argument("--iface", metavar="NAME", help="the network interface the robot is on (lo: sim-bridge)")

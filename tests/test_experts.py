@@ -82,3 +82,41 @@ def test_pick_can_has_the_human_took_can_reaction() -> None:
     assert names == ["human_took_can"]
     world.hold("can", "human_left")
     assert expert.reactions[0].trigger(expert)
+
+
+def test_idle_keeps_a_held_plate_where_the_clearing_left_it() -> None:
+    # a hand holding the plate tucked behind the table's edge: the profile's idle pose would
+    # hang the arm and bring the plate's rim down onto the table's edge; idle keeps it up
+    import numpy as np
+
+    from rhino_bt.backends.base import Command
+    from rhino_bt.backends.mujoco_sim import MujocoSimBackend
+    from rhino_bt.policies.base import PolicyInput
+    from rhino_bt.sim.layout import TABLE_TOP
+
+    kin = H1Kinematics()
+    world = build_world("dining", seed=0)
+    sc = _scenario("dining")
+    idle = ClearingIdle(world, kin, H1, "idle")
+    tucked = idle.reach(H1.idle_pose({"left": "plate"}), "left", np.array([0.05, 0.25, 1.17]))
+    world.set_robot_q(tucked)
+    world.set_ctrl(tucked)
+    world.step()
+    palm = world.palm_pos("left")
+    world.set_object_pose("plate", (palm[0] + 0.08, palm[1], palm[2] - 0.04))
+    assert world.grasp is not None
+    world.grasp.engage("robot_left", "plate")
+    world.hold("plate", "robot_left")
+    backend = MujocoSimBackend(world, H1, None, sc.period_s)
+    occupancy = {"left": "plate", "right": "empty"}
+    idle.reset(sc.skills["idle"], backend.read(0.0), tucked)
+    lowest = np.inf
+    for k in range(120):  # 4 s: the clearing moves (none here) and the rest pose
+        t = k * sc.period_s
+        out = idle.step(PolicyInput(backend.read(t), t, occupancy))
+        backend.write(Command(out.q, source="idle"))
+        lowest = min(lowest, float(world.object_pos("plate")[2]))
+    arm = H1.arm_group("left").slice
+    assert np.allclose(out.q[arm], tucked[arm])  # the holding arm stays where it was
+    assert world.holder_of("plate") == "robot_left"
+    assert lowest > TABLE_TOP + 0.1  # never down on the table

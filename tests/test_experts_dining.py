@@ -120,11 +120,17 @@ def test_place_plate_freezes_while_touched() -> None:
         tick()
     assert expert.reacting is None
     plate = world.object_pos("plate")
-    _move_human(world, human, "human_right_index_tip", plate + np.array([0.0, 0.0, 0.02]))
-    held = [tick() for _ in range(30)]
+    # a fingertip on the rim on the human's side (over the centre, the palm would be close
+    # enough to the plate to take it: a free hand there is a hand-over, not a touch)
+    _move_human(world, human, "human_right_index_tip", plate + np.array([0.07, 0.0, 0.02]))
+    held, where = [], []
+    for _ in range(30):
+        held.append(tick())
+        where.append(world.object_pos("plate").copy())
     assert expert.reacting == "human_touches_plate"
     assert np.allclose(held[0], held[-1])  # frozen: the command does not change
-    assert np.linalg.norm(world.object_pos("plate") - plate) < 0.03
+    # the arm catches up with the frozen command within a few ticks, then the plate stays put
+    assert np.linalg.norm(where[-1] - where[10]) < 0.01
     world.data.mocap_pos[human._mocap] = away
     mujoco.mj_kinematics(world.model, world.data)
     for _ in range(int(12 / dt)):

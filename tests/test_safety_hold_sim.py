@@ -16,7 +16,7 @@ from rhino_bt.backends.mujoco_sim import MujocoSimBackend
 from rhino_bt.dsl import parse_script
 from rhino_bt.robots.h1 import H1
 from rhino_bt.runtime.log import read_log
-from rhino_bt.runtime.session import run_sim
+from rhino_bt.runtime.session import SimOptions, run_sim
 from rhino_bt.runtime.summary import RunSummary
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,7 +46,8 @@ def sim_run(tmp_path: Path, events: str) -> tuple[RunSummary, list[dict[str, Any
     with mock.patch.object(MujocoSimBackend, "write", recording_write), mock.patch.object(
         MujocoSimBackend, "read", recording_read
     ):
-        summary = run_sim(script, log_path=log_path)
+        # the reach stand-in: its progress is the clock's, so the pause shifts its end exactly
+        summary = run_sim(script, log_path=log_path, options=SimOptions(policies="standin"))
     return summary, read_log(log_path), np.array(ctrl), np.array(measured)
 
 

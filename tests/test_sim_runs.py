@@ -16,12 +16,20 @@ SCRIPTS = ROOT / "scenarios" / "scripts"
 
 @pytest.mark.parametrize("demo", ["dining_demo.yaml", "office_demo.yaml"])
 def test_sim_demo_runs_end_to_end_and_its_skills_match_expect(demo: str) -> None:
+    # the default of --sim: the scripted experts, every skill done through the physics
     script = load_script(SCRIPTS / demo)
     summary = run_sim(script)
     assert script.expect is not None and script.expect.skills is not None
     assert summary.skills_started == list(script.expect.skills)
     assert summary.check(script.expect) == []  # results, final state and refusals too
     assert summary.paused_ticks > 0  # the scripted hand really came inside the safety distance
+
+
+def test_sim_demo_passes_with_the_reach_stand_ins() -> None:
+    script = load_script(SCRIPTS / "dining_demo.yaml")
+    summary = run_sim(script, options=SimOptions(policies="standin"))
+    assert script.expect is not None
+    assert summary.check(script.expect) == []  # the same skills on the clock, nothing grasped
 
 
 def test_tick_sim_without_arguments_runs_the_dining_demo(capsys: pytest.CaptureFixture[str]) -> None:
@@ -89,22 +97,31 @@ def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
     assert summary.final["left"] == "plate"
 
 
-@pytest.mark.parametrize(
-    ("demo", "layout", "person"),
-    [("dining_demo.yaml", 0, None), ("dining_demo.yaml", 2, 1), ("office_demo.yaml", 0, 1)],
-)
-def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person: int | None) -> None:
-    # the whole demo: every skill of the scenario, done by the scripted experts through the
-    # physics (hand-overs by the human's `take`s), the expect block holding; the layouts and
-    # people it does not pass yet are listed in docs/sim.md
-    code = main(
+def _demo_check(demo: str, layout: int, person: int) -> int:
+    return main(
         [
-            "tick", str(SCRIPTS / demo), "--sim", "--policies", "experts",
-            "--layout", str(layout), *(["--person", str(person)] if person is not None else []),
+            "tick", str(SCRIPTS / demo), "--sim", "--layout", str(layout), "--person", str(person),
             "--check", "--quiet",
         ]
     )
-    assert code == 0  # 1: the expect block failed (skills, results or final occupancy)
+
+
+@pytest.mark.parametrize(
+    ("demo", "layout", "person"), [("dining_demo.yaml", 1, 2), ("office_demo.yaml", 2, 1)]
+)
+def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person: int) -> None:
+    # the whole demo: every skill of the scenario, done by the scripted experts through the
+    # physics (hand-overs by the human's `take`s), the expect block holding
+    assert _demo_check(demo, layout, person) == 0  # 1: the expect block failed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("demo", ["dining_demo.yaml", "office_demo.yaml"])
+@pytest.mark.parametrize("layout", [0, 1, 2])
+@pytest.mark.parametrize("person", [0, 1, 2])
+def test_demo_passes_its_check_for_3_layouts_and_3_people(demo: str, layout: int, person: int) -> None:
+    # the acceptance grid of the experts (about 40 s a run; -m slow)
+    assert _demo_check(demo, layout, person) == 0
 
 
 def test_the_tick_log_says_each_experts_phase_and_progress(tmp_path: Path) -> None:
@@ -118,7 +135,7 @@ def test_the_tick_log_says_each_experts_phase_and_progress(tmp_path: Path) -> No
     phases = [r["phase"] for r in picking]
     # pick_can raises the right hand, rises over the table, goes above the can, then waving
     # interrupts it: place_can, its reverse, takes over
-    assert phases[0] == "raise_right" and "above" in phases
+    assert phases[0] in ("raise_right", "raise_behind_right") and "above" in phases
     assert all(0.0 <= r["progress"] <= 1.0 for r in picking)
     assert [r["progress"] for r in picking] == sorted(r["progress"] for r in picking)  # never goes back
     idle = [r for r in records if r["skill"] == "idle"]

@@ -84,3 +84,52 @@ def test_an_offer_lapses_when_no_longer_said() -> None:
     world.data.time = 1.0
     world.hold("plate", "human_right")
     assert not world.offering("plate")  # nobody offers what the human already holds
+
+
+def test_a_hand_reaching_in_for_the_safety_distance_takes_nothing() -> None:
+    # a hand_near event brings the human's hand right to the robot's: an intrusion, not a
+    # hand-over; the robot keeps the sponge it holds
+    import numpy as np
+
+    from rhino_bt.scenario import HandNearEvent
+    from rhino_bt.sim.grasp import HUMAN_TAKE_M
+    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.world import build_world
+
+    person = Person.sample(0)
+    world = build_world("dining", seed=0, person=person)
+    from rhino_bt.robots.h1 import H1
+    from rhino_bt.sim.experts.base import HAND_CLOSED
+
+    closed = world.robot_q()
+    closed[H1.groups["right_hand"].slice] = HAND_CLOSED  # a closed hand keeps its grasp
+    world.set_robot_q(closed)
+    world.set_ctrl(closed)
+    world.set_object_pose("sponge", (0.42, -0.1, 1.16))
+    assert world.grasp is not None
+    world.grasp.engage("robot_right", "sponge")
+    world.hold("sponge", "robot_right")
+    human = LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        [HandNearEvent(0.2, 2.0)],
+        "dining",
+        robot_point_fn=lambda: world.object_pos("sponge"),
+        on_hold=world.hold,
+        offered=world.offering,
+        holder_of=world.holder_of,
+    )
+    world.grasp.human = human
+    nearest, busy = np.inf, set()
+    for k in range(75):
+        t = k / 30
+        human.step(t)
+        world.step(round((1 / 30) / float(world.model.opt.timestep)))
+        palm = world.grasp.human_palm("human_left")
+        assert palm is not None
+        nearest = min(nearest, float(np.linalg.norm(palm - world.object_pos("sponge"))))
+        busy |= human.busy_hands
+    assert nearest < HUMAN_TAKE_M  # a free hand this close would have taken it
+    assert world.holder_of("sponge") == "robot_right"
+    assert "left" in busy  # the reaching hand counts as busy

@@ -98,9 +98,9 @@ class SimOptions:
         video: write a video of the run here (MP4), or None.
         realtime: follow the wall clock instead of running as fast as possible.
         viewer: show the run in MuJoCo's interactive viewer (needs a display).
-        policies: ``standin`` (every manipulation reaches toward its object and back, progress by
-            the clock: the default while the experts are being completed) or ``experts`` (the
-            scripted experts, grasping through the grasp constraint, progress from the world).
+        policies: ``experts`` (the scripted experts, grasping through the grasp constraint,
+            progress from the world: the default) or ``standin`` (every manipulation reaches
+            toward its object and back, progress by the clock, nothing grasped).
     """
 
     layout: int = 0
@@ -109,7 +109,7 @@ class SimOptions:
     video: str | Path | None = None
     realtime: bool = False
     viewer: bool = False
-    policies: str = "standin"
+    policies: str = "experts"
 
 
 def _overlay_of(record: dict[str, object]) -> Overlay:
@@ -143,7 +143,8 @@ def run_sim(
     """Run a script in the MuJoCo world with the scripted leader human.
 
     The intention source is the *oracle*: the script's ground truth through the debouncer.
-    Skills run the ``--sim`` stand-in policies until experts exist
+    Skills run the scripted experts (:class:`rhino_bt.sim.experts.ExpertPolicies`), or with
+    ``options.policies == "standin"`` the reach stand-ins
     (:class:`rhino_bt.sim.standin.SimStandInPolicies`).
 
     Args:

@@ -844,6 +844,10 @@ class LeaderHuman:
             b = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, act.obj)
             act.home_pos = self.data.xpos[b].copy()
             act.home_quat = self.data.xquat[b].copy()
+        elif not act.taking:
+            # a touching hand follows what it touches (the plate moves on until the robot stops)
+            moved = self._act_target(act)
+            act.target = moved if moved is not None else act.target
         assert act.target is not None and act.hand is not None
         if act.taking and not act.taken and t >= arrive:
             if self._touching(act):

@@ -15,9 +15,9 @@ holds: the tree's success is the world's success.
 **Reactions (the hook for in-skill interruptions).** ``reactions`` is a list of
 :class:`Reaction`: each tick, an inactive reaction whose ``trigger(expert)`` is true becomes active
 (``expert.reacting`` = its name, logged in ``expert.reaction_log``); ``withdraw`` reactions move
-the arm(s) back to the start pose with the hand open, ``freeze`` reactions hold the commanded
-pose. When ``resume(expert)`` is true the reaction ends and the plan starts over (``withdraw``) or
-goes on from where it stopped (``freeze``).
+the arm(s) back to the start pose with the hand open, ``freeze`` reactions hold the arms where
+they are at the onset (the measured pose). When ``resume(expert)`` is true the reaction ends and
+the plan starts over (``withdraw``) or goes on from where it stopped (``freeze``).
 """
 
 from __future__ import annotations
@@ -56,6 +56,8 @@ TRANSIT_FAR_M = 0.12
 """A goal this far away horizontally (m) is a crossing."""
 SWEEP_MARGIN_M = 0.03
 """A hand point this close to a free object's bounding box (m) touches it (:meth:`ScriptedExpert.sweeps`)."""
+CLEAR_MARGIN_M = 0.01
+"""The clearance a hand going straight up keeps from the objects over it (m, :class:`TableClearance`)."""
 SWEEP_SAMPLES = 12
 """Points checked along a joint-space move for :meth:`ScriptedExpert.sweeps`."""
 HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky_intermediate", "thumb_distal")
@@ -176,6 +178,8 @@ class ScriptedExpert:
         self._cmd = np.zeros(profile.n_joints)
         self._finished = False
         self._reaction: Reaction | None = None
+        self._withdrawing: list[Phase] = []
+        """The rest of a withdrawal's phases (:meth:`withdraw_phases`)."""
         self._t = 0.0
 
     # ------------------------------------------------------------------ helpers
@@ -261,7 +265,8 @@ class ScriptedExpert:
                 yield Phase(f"retract_{side}", q, min_s=0.4, speed=0.3)
             if palm[2] < RAISE_Z:
                 raised = self.reach(q, side, self.raise_point(side))
-                hit = self.line_hits(q, raised, side, self.object_boxes(), ends=True)
+                # the object's own box: with a margin, the usual raise past the can counts too
+                hit = self.line_hits(q, raised, side, self.object_boxes(0.0), ends=True)
                 if hit:
                     # an object right behind the table's edge: the hanging arm's swing up would
                     # sweep the fingers through it, so the hand rises behind the edge first
@@ -338,6 +343,7 @@ class ScriptedExpert:
         self._run = None
         self._finished = False
         self._reaction = None
+        self._withdrawing = []
         self.reacting = None
 
     def _detoured(self, phases: Iterator[Phase]) -> Iterator[Phase]:
@@ -354,16 +360,16 @@ class ScriptedExpert:
         points: np.ndarray = np.array([frames[n][:3, 3] for n in names]) + self.pelvis
         return points
 
-    def object_boxes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    def object_boxes(self, margin: float = SWEEP_MARGIN_M) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """Each free object no hand holds, with the corners of its bounding box grown by
-        :data:`SWEEP_MARGIN_M` (world; the footprint is its larger half-extent, any turn)."""
+        ``margin`` (world; the footprint is its larger half-extent, any turn)."""
         boxes = []
         for name, obj in self.world.objects.items():
             if obj.kind != "free" or name in self.world.held_by:
                 continue
             centre = self.world.object_pos(name)
-            half = float(max(obj.half_size[0], obj.half_size[1])) + SWEEP_MARGIN_M
-            grow = np.array([half, half, obj.half_size[2] + SWEEP_MARGIN_M])
+            half = float(max(obj.half_size[0], obj.half_size[1])) + margin
+            grow = np.array([half, half, obj.half_size[2] + margin])
             boxes.append((name, centre - grow, centre + grow))
         return boxes
 
@@ -458,6 +464,7 @@ class ScriptedExpert:
                 self.reaction_log.append((self.now(), self._reaction.name, "end"))
                 mode = self._reaction.mode
                 self._reaction, self.reacting = None, None
+                self._withdrawing = []
                 if mode == "withdraw":
                     self._plan = self._detoured(self.plan())
                     self.done_phases = 0
@@ -473,13 +480,81 @@ class ScriptedExpert:
                 self.reaction_log.append((self.now(), reaction.name, "start"))
                 log.info("%s: reaction %s", self.skill_name, reaction.name)
                 if reaction.mode == "withdraw":
-                    target = self.start_pose.copy()
+                    first, *self._withdrawing = self.withdraw_phases(reaction)
+                    self._run = _Run(first, self._cmd.copy(), t, self._duration(first))
+                else:
+                    # stop where the arms are: held at the commanded pose, an arm on a fast move
+                    # would go on by its tracking lag (several cm) after the freeze
+                    measured = self.world.robot_q()
                     for side in self.arms:
-                        sl = self.profile.groups[f"{side}_hand"].slice
-                        target[sl] = HAND_OPEN if reaction.open_hand else self._cmd[sl]
-                    phase = Phase(f"withdraw:{reaction.name}", target, min_s=0.6, speed=0.3)
-                    self._run = _Run(phase, self._cmd.copy(), t, self._duration(phase))
+                        sl = self.profile.arm_group(side).slice
+                        self._cmd[sl] = measured[sl]
                 return
+
+    def clearance_phases(
+        self, q: np.ndarray, sides: tuple[str, ...], over_table_x: float = 0.15, tuck: bool = True
+    ) -> Iterator[Phase]:
+        """The hands off the table from joints ``q`` without sweeping it (:class:`TableClearance`):
+        a hand over the table (palm past ``over_table_x``) straight up, then back toward the body;
+        with ``tuck``, a hand still high or forward then down and back along a line to behind the
+        table's edge."""
+        for side in sides:
+            palm = self.palm_of(q, side)
+            over = palm[0] > over_table_x and palm[2] > RAISE_Z - 0.2
+            if over:
+                # straight up first: a held plate's rim reaches past the palm, and a move up and
+                # back at once drags it through what stands beside it
+                if palm[2] < TRANSIT_Z - 0.02:
+                    up = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
+                    here = self.hand_points(q, side)
+                    above = [  # what stands over the palm, not what the hand is on or beside
+                        (n, lo, hi)
+                        for n, lo, hi in self.object_boxes(CLEAR_MARGIN_M)
+                        if lo[2] > palm[2] and not np.any(np.all((here >= lo) & (here <= hi), axis=1))
+                    ]
+                    hit = self.line_hits(q, up, side, above, ends=True)
+                    if hit:
+                        # something stands over the hand (the cap on its rack): back out under it
+                        log.info("%s: up_%s would hit %s: back first", self.skill_name, side, ", ".join(hit))
+                        q = self.reach(q, side, np.array([0.08, palm[1], palm[2]]))
+                        yield Phase(f"back_{side}", q, min_s=0.5, speed=0.3)
+                        palm = self.palm_of(q, side)
+                        up = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
+                    q = up
+                    yield Phase(f"up_{side}", q, min_s=0.4, speed=0.3)
+                # back along a line at that height: one joint-space move sags over the table
+                # (from a handshake it swept the stamp off the table)
+                back = np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)])
+                for phase in self.palm_line(q, side, back, f"clear_{side}", 0.1):
+                    q = phase.target
+                    yield phase
+                palm = self.palm_of(q, side)
+            if tuck and (palm[0] > RETRACT_X or palm[2] > RAISE_Z + 0.1):
+                # a raised hand (after a motion, or cleared high) swings out over the table's
+                # front on one joint-space move down: it comes down and back along a line instead
+                point = np.array([RETRACT_X - 0.07, palm[1], RAISE_Z + 0.05])
+                for phase in self.palm_line(q, side, point, f"tuck_{side}"):
+                    q = phase.target
+                    yield phase
+
+    def withdraw_phases(self, reaction: Reaction) -> list[Phase]:
+        """A ``withdraw`` reaction's way back to the start pose, the hand(s) open (or as they are,
+        without ``open_hand``): first the :meth:`clearance_phases` (one joint-space move from a
+        grasp or from over the table to the hanging start pose swings the hand forward into the
+        table top), then the start pose."""
+        hands = self._cmd.copy()
+        for side in self.arms:
+            sl = self.profile.groups[f"{side}_hand"].slice
+            hands[sl] = HAND_OPEN if reaction.open_hand else self._cmd[sl]
+        phases = list(self.clearance_phases(hands, self.arms))
+        for phase in phases:
+            phase.name = f"withdraw_{phase.name}"
+        target = self.start_pose.copy()
+        for side in self.arms:
+            sl = self.profile.groups[f"{side}_hand"].slice
+            target[sl] = hands[sl]
+        phases.append(Phase(f"withdraw:{reaction.name}", target, min_s=0.6, speed=0.3))
+        return phases
 
     def step(self, inputs: PolicyInput) -> PolicyOutput:
         """Joint targets along the current phase; progress as in the module docstring."""
@@ -489,6 +564,10 @@ class ScriptedExpert:
         self._react(t)
         if self._reaction is not None and self._reaction.mode == "freeze":
             return PolicyOutput(self._cmd.copy(), self._progress(), self.phase_name)
+        run = self._run
+        if self._reaction is not None and self._withdrawing and run is not None and t >= run.t0 + run.duration:
+            step = self._withdrawing.pop(0)
+            self._run = _Run(step, self._cmd.copy(), t, self._duration(step))
         if self._run is None and not self._finished and self._reaction is None:
             self._next(t)
         run = self._run
@@ -594,35 +673,7 @@ class TableClearance(ScriptedExpert):
 
     def clear_phases(self) -> Iterator[Phase]:
         """The clearing moves (class docstring) from the current command."""
-        q = self.q()
-        for side in self.arms:
-            palm = self.palm_of(q, side)
-            over = palm[0] > self.over_table_x and palm[2] > RAISE_Z - 0.2
-            if over:
-                # straight up first: a held plate's rim reaches past the palm, and a move up and
-                # back at once drags it through what stands beside it
-                if palm[2] < TRANSIT_Z - 0.02:
-                    up = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
-                    hit = self.line_hits(q, up, side, self.object_boxes(), ends=True)
-                    if hit:
-                        # something stands over the hand (the cap on its rack): back out under it
-                        log.info("%s: up_%s would hit %s: back first", self.skill_name, side, ", ".join(hit))
-                        q = self.reach(q, side, np.array([0.08, palm[1], palm[2]]))
-                        yield Phase(f"back_{side}", q, min_s=0.5, speed=0.3)
-                        palm = self.palm_of(q, side)
-                        up = self.reach(q, side, np.array([palm[0], palm[1], TRANSIT_Z]))
-                    q = up
-                    yield Phase(f"up_{side}", q, min_s=0.4, speed=0.3)
-                q = self.reach(q, side, np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)]))
-                yield Phase(f"clear_{side}", q, min_s=0.5, speed=0.3)
-                palm = self.palm_of(q, side)
-            if self.tuck_raised and (palm[0] > RETRACT_X or palm[2] > RAISE_Z + 0.1):
-                # a raised hand (after a motion, or cleared high) swings out over the table's
-                # front on one joint-space move down: it comes down and back along a line instead
-                tuck = np.array([RETRACT_X - 0.07, palm[1], RAISE_Z + 0.05])
-                for phase in self.palm_line(q, side, tuck, f"tuck_{side}"):
-                    q = phase.target
-                    yield phase
+        yield from self.clearance_phases(self.q(), self.arms, self.over_table_x, self.tuck_raised)
 
     def step(self, inputs: PolicyInput) -> PolicyOutput:
         """The clearing moves; no progress."""

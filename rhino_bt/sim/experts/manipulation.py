@@ -120,6 +120,9 @@ class PlaceExpert(ScriptedExpert):
     obj_name = "can"
     side = "right"
     expected_phases = 5
+    carry_across = True
+    """Whether a place that crosses the table carries the object along a line high over its spot
+    first (the line's steps are solved for the palm's position only, so the object may turn)."""
 
     def __init__(self, *args: object, **kwargs: object) -> None:
         super().__init__(*args, **kwargs)  # type: ignore[arg-type]
@@ -146,7 +149,7 @@ class PlaceExpert(ScriptedExpert):
             yield phase
         # the held object turns with the palm (a motion or a brushing may have turned it): solve
         # for the object's own centre, kept upright
-        if crossing:
+        if crossing and self.carry_across:
             # across along a line, high: one joint-space move from the hand's place to the spot
             # sags and brings the held object's underside through the tops of the objects there
             # (unless the line meets something standing high there: the cap on its rack)
@@ -203,9 +206,12 @@ class PickStamp(PickExpert):
 
 
 class PlaceStamp(PlaceExpert):
-    """place_stamp: the stamp back on the table, face down."""
+    """place_stamp: the stamp back on the table, face down (carried straight to its spot: the
+    stamp stands 11 cm tall on a 4 x 6 cm face, and turned by the line across it toppled when let
+    go)."""
 
     obj_name, side = "stamp", "right"
+    carry_across = False
 
 
 _HUMAN_POINTS = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
