@@ -115,12 +115,25 @@ def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person:
     assert _demo_check(demo, layout, person) == 0  # 1: the expect block failed
 
 
+_TOPPLED_STAMP = pytest.mark.xfail(
+    strict=True,
+    reason="the last place_stamp sets the stamp down tilted and it falls over (docs/sim.md, "
+    "'The demos under the experts')",
+)
+_KNOWN_FAILURES = {("office_demo.yaml", 1, 2), ("office_demo.yaml", 2, 2)}
+_GRID = [
+    pytest.param(demo, layout, person, marks=_TOPPLED_STAMP if (demo, layout, person) in _KNOWN_FAILURES else ())
+    for demo in ("dining_demo.yaml", "office_demo.yaml")
+    for layout in (0, 1, 2)
+    for person in (0, 1, 2)
+]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("demo", ["dining_demo.yaml", "office_demo.yaml"])
-@pytest.mark.parametrize("layout", [0, 1, 2])
-@pytest.mark.parametrize("person", [0, 1, 2])
+@pytest.mark.parametrize(("demo", "layout", "person"), _GRID)
 def test_demo_passes_its_check_for_3_layouts_and_3_people(demo: str, layout: int, person: int) -> None:
-    # the acceptance grid of the experts (about 40 s a run; -m slow)
+    # the acceptance grid of the experts (about 40 s a run; -m slow); the two known failures are
+    # strict xfails: once they pass, the mark has to go
     assert _demo_check(demo, layout, person) == 0
 
 

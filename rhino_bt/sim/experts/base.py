@@ -65,9 +65,6 @@ HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky
 RETRACT_X = 0.12
 """A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
 back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
-HEAD_SPEED = 0.5
-"""The share of its velocity limit the head may always use: a slow arm move's ``speed`` would
-stretch a long look (a 1.7 rad turn from the human to the plate stack: 3.9 s at 0.15)."""
 CARRY_TOL_M = 0.03
 """:func:`carry_reach` tries the seed poses when the held object's centre stays this far from
 its target (m)."""
@@ -154,6 +151,11 @@ class ScriptedExpert:
     arms: tuple[str, ...] = ("right",)
     handed: str = ""
     """The object this skill hands to the human (hand-overs; empty otherwise)."""
+    head_speed = 0.5
+    """The share of its velocity limit the head may always use, whatever a phase's ``speed``
+    (0: the phase's): a slow carry's ``speed`` would stretch a long look (a 1.7 rad turn from the
+    human to the plate stack took 3.9 s at the carry's 0.15 and the place missed its slot in the
+    demo). A skill whose look comes with a fast raise sets 0 (pick_tissue)."""
 
     def __init__(
         self, world: World, kinematics: H1Kinematics, profile: RobotProfile, skill_name: str, human: Any = None
@@ -449,12 +451,12 @@ class ScriptedExpert:
 
     def _duration(self, phase: Phase) -> float:
         """The move's duration: every arm joint within ``speed`` x its limit, the head within
-        :data:`HEAD_SPEED` x its limit at least, fingers within their (low) limit."""
+        :attr:`head_speed` x its limit at least, fingers within their (low) limit."""
         speed = np.full(self.profile.n_joints, phase.speed)
         for side in ("left", "right"):
             speed[self.profile.groups[f"{side}_hand"].slice] = 1.0
         head = self.profile.groups["head"].slice
-        speed[head] = np.maximum(speed[head], HEAD_SPEED)
+        speed[head] = np.maximum(speed[head], self.head_speed)
         span = np.abs(phase.target - self._cmd) / (self.profile.velocity * speed)
         return max(phase.min_s, float(span.max()) if span.size else 0.0)
 

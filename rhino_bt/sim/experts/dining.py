@@ -174,6 +174,10 @@ class PickTissue(ScriptedExpert):
     """Where the tissue is held out (world, m)."""
 
     handed = "tissue"
+    head_speed = 0.0
+    """The head at the phases' speed: a faster look shortens the raise that comes with it, and an
+    arm raised in 0.6 s lags behind its command and knocked the tissue off the box (4 of 40
+    layouts)."""
 
     def plan(self) -> Iterator[Phase]:
         p = self.obj("tissue")
