@@ -79,6 +79,34 @@ _IK_SEEDS = (
 )
 
 
+_MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+"""Sign of each arm joint from the left arm to the right's mirror pose."""
+
+
+def seed_poses(profile: RobotProfile, q: np.ndarray, side: str) -> list[np.ndarray]:
+    """``q`` with the ``side`` arm at each of the :data:`_IK_SEEDS` (mirrored for the right arm):
+    where an IK that stalls on the arm's branch from ``q`` starts again."""
+    sl = profile.arm_group(side).slice
+    out = []
+    for seed in _IK_SEEDS:
+        q0 = q.copy()
+        q0[sl] = seed if side == "left" else seed * _MIRROR
+        out.append(q0)
+    return out
+
+
+def nearest_good(cands: list[tuple[float, np.ndarray]], q: np.ndarray, sl: slice, ok: float) -> np.ndarray:
+    """Among the (cost, joints) candidates whose cost is at most ``ok``, the one whose ``sl``
+    joints are nearest ``q``'s (the first of equals)."""
+    near = [(float(np.linalg.norm(c[sl] - q[sl])), i) for i, (e, c) in enumerate(cands) if e <= ok]
+    return cands[min(near)[1]][1]
+
+
+def inside(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether any of ``points`` (n x 3) lies in the box ``lo``..``hi``."""
+    return bool(np.any(np.all((points >= lo) & (points <= hi), axis=1)))
+
+
 @dataclass
 class Phase:
     """One smooth move of the commanded joints (module docstring).
@@ -211,11 +239,7 @@ class ScriptedExpert:
         err = float(np.linalg.norm(self.palm_of(best, side) - point))
         if err <= IK_TOL_M:
             return best
-        sl = self.profile.arm_group(side).slice
-        sign = np.array([1.0, 1.0, 1.0, 1.0, 1.0]) if side == "left" else np.array([1.0, -1.0, -1.0, 1.0, -1.0])
-        for seed in _IK_SEEDS:
-            q0 = q.copy()
-            q0[sl] = seed * sign
+        for q0 in seed_poses(self.profile, q, side):
             cand = solve_reach(self.kinematics, self.profile, q0, side, target, iterations=iterations)
             e = float(np.linalg.norm(self.palm_of(cand, side) - point))
             if e < err:
@@ -392,7 +416,7 @@ class ScriptedExpert:
             w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
             pts = self.hand_points(q0 + w * (q1 - q0), side)
             for name, lo, hi in boxes:
-                if name not in hit and np.any(np.all((pts >= lo) & (pts <= hi), axis=1)):
+                if name not in hit and inside(pts, lo, hi):
                     hit.append(name)
         return hit
 
@@ -410,9 +434,7 @@ class ScriptedExpert:
         for name, lo, hi in self.object_boxes():
             centre, half = (lo + hi) / 2.0, float(hi[0] - lo[0]) / 2.0
             over = float(np.linalg.norm(goal - centre[:2])) <= half + TRANSIT_FAR_M
-            touched = np.any(np.all((end >= lo) & (end <= hi), axis=1))
-            leaving = np.any(np.all((start >= lo) & (start <= hi), axis=1))
-            if over or touched or leaving:
+            if over or inside(end, lo, hi) or inside(start, lo, hi):  # touched at the end, or left
                 continue
             boxes.append((name, lo, hi))
         return self.line_hits(q0, q1, side, boxes)
@@ -512,7 +534,7 @@ class ScriptedExpert:
                     above = [  # what stands over the palm, not what the hand is on or beside
                         (n, lo, hi)
                         for n, lo, hi in self.object_boxes(CLEAR_MARGIN_M)
-                        if lo[2] > palm[2] and not np.any(np.all((here >= lo) & (here <= hi), axis=1))
+                        if lo[2] > palm[2] and not inside(here, lo, hi)
                     ]
                     hit = self.line_hits(q, up, side, above, ends=True)
                     if hit:
@@ -796,15 +818,10 @@ def carry_reach(
     if float(np.linalg.norm(residual(best)[:3])) > CARRY_TOL_M:
         # stuck on the arm's branch from q (a held plate far out at the stack): the seed poses
         # too; the closest to the goal wins, and among near-equals the one nearest q
-        sign = np.ones(5) if side == "left" else np.array([1.0, -1.0, -1.0, 1.0, -1.0])
         cands = [(best_e, best)]
-        for seed in _IK_SEEDS:
-            q0 = q.copy()
-            q0[sl] = seed * sign
+        for q0 in seed_poses(prof, q, side):
             cand, e = solve(q0)
             cands.append((e, cand))
-        ok = max(min(e for e, _ in cands), CARRY_TOL_M)
-        near = [(float(np.linalg.norm(c[sl] - q[sl])), i) for i, (e, c) in enumerate(cands) if e <= ok]
-        best = cands[min(near)[1]][1]
+        best = nearest_good(cands, q, sl, max(min(e for e, _ in cands), CARRY_TOL_M))
     out: np.ndarray = best
     return out

@@ -27,7 +27,15 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import _IK_SEEDS, HAND_CLOSED, HAND_OPEN, Phase, ScriptedExpert, carry_reach, solve_arm
+from rhino_bt.sim.experts.base import (
+    HAND_CLOSED,
+    HAND_OPEN,
+    Phase,
+    ScriptedExpert,
+    carry_reach,
+    seed_poses,
+    solve_arm,
+)
 from rhino_bt.sim.success import RACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
@@ -83,14 +91,10 @@ def reach_point(
     best, cost = solve(q)
     if cost <= _FIT_OK:
         return best, cost
-    sign = np.ones(5) if side == "left" else np.array([1.0, -1.0, -1.0, 1.0, -1.0])
     cands = [(cost, best)]
-    for seed in _IK_SEEDS:
-        q0 = q.copy()
-        q0[sl] = seed * sign
+    for q0 in seed_poses(expert.profile, q, side):
         cands.append(solve(q0)[::-1])
-    low = min(c for c, _ in cands)
-    ok = max(low * 1.5, _FIT_OK)
+    ok = max(min(c for c, _ in cands) * 1.5, _FIT_OK)
     near = [(float(np.linalg.norm(qq[sl] - q[sl])), i) for i, (c, qq) in enumerate(cands) if c <= ok]
     c, qq = cands[min(near)[1]]
     return qq, c
