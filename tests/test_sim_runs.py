@@ -107,22 +107,17 @@ def _demo_check(demo: str, layout: int, person: int) -> int:
 
 
 @pytest.mark.parametrize(
-    ("demo", "layout", "person"), [("dining_demo.yaml", 1, 2), ("office_demo.yaml", 2, 1)]
+    ("demo", "layout", "person"), [("dining_demo.yaml", 1, 2), ("office_demo.yaml", 1, 2)]
 )
 def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person: int) -> None:
     # the whole demo: every skill of the scenario, done by the scripted experts through the
-    # physics (hand-overs by the human's `take`s), the expect block holding
+    # physics (hand-overs by the human's `take`s), the expect block holding; office (1, 2) is
+    # the run whose human shakes hands with the hand that holds the book
     assert _demo_check(demo, layout, person) == 0  # 1: the expect block failed
 
 
-_TOPPLED_STAMP = pytest.mark.xfail(
-    strict=True,
-    reason="the last place_stamp sets the stamp down tilted and it falls over (docs/sim.md, "
-    "'The demos under the experts')",
-)
-_KNOWN_FAILURES = {("office_demo.yaml", 1, 2), ("office_demo.yaml", 2, 2)}
 _GRID = [
-    pytest.param(demo, layout, person, marks=_TOPPLED_STAMP if (demo, layout, person) in _KNOWN_FAILURES else ())
+    (demo, layout, person)
     for demo in ("dining_demo.yaml", "office_demo.yaml")
     for layout in (0, 1, 2)
     for person in (0, 1, 2)
@@ -132,8 +127,7 @@ _GRID = [
 @pytest.mark.slow
 @pytest.mark.parametrize(("demo", "layout", "person"), _GRID)
 def test_demo_passes_its_check_for_3_layouts_and_3_people(demo: str, layout: int, person: int) -> None:
-    # the acceptance grid of the experts (about 40 s a run; -m slow); the two known failures are
-    # strict xfails: once they pass, the mark has to go
+    # the acceptance grid of the experts (about 20 s a run on 2 cores; -m slow)
     assert _demo_check(demo, layout, person) == 0
 
 

@@ -133,3 +133,51 @@ def test_a_hand_reaching_in_for_the_safety_distance_takes_nothing() -> None:
     assert nearest < HUMAN_TAKE_M  # a free hand this close would have taken it
     assert world.holder_of("sponge") == "robot_right"
     assert "left" in busy  # the reaching hand counts as busy
+
+
+def test_a_handshake_with_the_hand_that_carries_the_book_takes_nothing() -> None:
+    # the human shakes hands with the hand that holds the book it was given: the robot's
+    # fingers close on the book as well, but the human does not let go of what it does not
+    # hold out (only a handing gesture's object passes to a closing robot hand)
+    from rhino_bt.backends.base import Observation, RobotState
+    from rhino_bt.policies.base import PolicyInput
+    from rhino_bt.robots.h1 import H1
+    from rhino_bt.robots.kinematics import H1Kinematics
+    from rhino_bt.scenario import IntentionEvent
+    from rhino_bt.sim.experts.motions import motion_expert
+    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.world import build_world
+
+    person = Person.sample(2)
+    world = build_world("office", seed=1, person=person)
+    q0 = H1.idle_pose({})
+    world.set_robot_q(q0)
+    human = LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        [IntentionEvent(0.3, "shaking_hand", 4.0)],
+        "office",
+        holding={"book": "right"},
+        on_hold=world.hold,
+        offered=world.offering,
+        holder_of=world.holder_of,
+    )
+    assert world.grasp is not None
+    world.grasp.human = human
+    human.step(0.0)
+    policy = motion_expert("shake_hands", world, H1Kinematics(), H1, human)
+    policy.reset(None, Observation(0.0, RobotState(world.robot_q(), world.robot_dq()), None), q0)  # type: ignore[arg-type]
+    t, closed_on_book, holders = 0.0, 0, set()
+    while t < 5.0:
+        out = policy.step(PolicyInput(Observation(t, RobotState(world.robot_q(), world.robot_dq()), None), t, {}))
+        world.set_ctrl(out.q)
+        world.step(17)
+        t += 17 * 0.002
+        human.step(t)
+        cmd, _ = world.grasp.closure("robot_right")
+        closed_on_book += int(cmd > 0.5 and world.grasp.touching("robot_right", "book"))
+        holders.add(world.holder_of("book"))
+    assert human.offering == set()
+    assert closed_on_book > 0  # the robot's closing fingers did touch the book
+    assert holders == {"human_right"}  # and the human kept it throughout

@@ -15,7 +15,10 @@ constraint**, named as such and engaged only by physical conditions:
     :data:`CLOSE_CMD` and have closed past :data:`CLOSE_MEAS` (measured), *and* a geom of
     that hand touches one of the object's geoms (a MuJoCo contact). The weld's relative pose
     is the one at that moment, so the object does not move when it engages. It releases when
-    the fingers are commanded open below :data:`OPEN_CMD`. ``world.held_by`` follows.
+    the fingers are commanded open below :data:`OPEN_CMD`. ``world.held_by`` follows. On an
+    object a human holds it engages only while the ``LeaderHuman`` holds it out (its
+    ``offering``: a handing gesture's object); a robot hand that closes on anything else the
+    human holds (a handshake with the hand that carries the book) takes nothing.
   * a **human** hand takes an object the robot holds (one the robot did not take from a
     human) when the human's palm comes within :data:`HUMAN_TAKE_M` of it (the human's geoms
     have no contacts, so distance stands in for touch) and that hand is free (the
@@ -73,6 +76,13 @@ def _holding(human: Any) -> dict[str, str]:
     held = getattr(human, "holding", None) if human is not None else None
     held = held() if callable(held) else held
     return dict(held) if held else {}
+
+
+def _offering(human: Any) -> set[str] | None:
+    """What a ``LeaderHuman`` holds out to the robot now; None without one (nobody to ask)."""
+    if human is None or not hasattr(human, "offering"):
+        return None
+    return set(human.offering)
 
 
 def _weld_name(holder: str, obj: str) -> str:
@@ -267,6 +277,9 @@ class GraspConstraints:
                         from_human = (self.world.held_by.get(obj) or "").startswith("human") or obj in _holding(
                             self.human
                         )
+                        offered = _offering(self.human)
+                        if from_human and offered is not None and obj not in offered:
+                            continue  # the human does not let go of what it does not give
                         self.engage(holder, obj)
                         if from_human:
                             self._from_human[holder] = obj

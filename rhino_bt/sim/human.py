@@ -30,7 +30,8 @@ held, and ``release(name)`` hands it back to the physics. A handing gesture (``h
 ``handing_cap``, ``handing_file``) attaches its object at the gesture's start when the object
 is *with the human*: already held, or within the gesture hand's reach; otherwise the hand is
 mimed empty. After such a gesture the human keeps offering the object, arm out, until it is
-released (the robot took it) or ``offer_timeout_s`` passed.
+released (the robot took it) or ``offer_timeout_s`` passed; meanwhile it is in ``offering``, and
+only an object in ``offering`` passes to a robot hand that closes on it (:mod:`rhino_bt.sim.grasp`).
 
 Call order in a world's tick: physics first (``mj_step``), then ``human.step(t)``, which writes
 the poses and runs ``mj_kinematics`` and ``mj_camlight`` so that ``data`` (sites, boxes, the
@@ -608,6 +609,7 @@ class LeaderHuman:
         self._shown = "idle"
         self._props_shown: set[str] = set()
         self._reaching_in = False
+        self._offering: set[str] = set()
         self._pose = self._rest(0.0)
         for name, hand in (holding or {}).items():
             self.attach(name, hand)
@@ -755,6 +757,15 @@ class LeaderHuman:
             busy.add(self.near_hand)
         return busy
 
+    @property
+    def offering(self) -> set[str]:
+        """The objects the human holds out to the robot at the last ``step``: a handing
+        gesture's object from the gesture's start until the robot took it or the offer timed
+        out. Only these may pass from the human's hand to a robot hand that closes on them; a
+        robot hand closing on anything else the human holds (the book in the hand held out for
+        a handshake) takes nothing: the human does not let go of what it does not give."""
+        return self._offering
+
     def step(self, t: float) -> None:
         """Pose the human at time ``t`` (s) and update the held objects.
 
@@ -767,6 +778,7 @@ class LeaderHuman:
         pose = rest
         shown, best = "idle", 0.5
         props = dict.fromkeys(self._props, 0.0)
+        offering: set[str] = set()
         for i, span in enumerate(self._spans):
             if span.kind != "intention" or t < span.start:
                 continue
@@ -775,6 +787,8 @@ class LeaderHuman:
             w = self._weight(i, span, t)
             if w <= 0.0:
                 continue
+            if i in self._offered:
+                offering.add(self._offered[i])
             target = G.GESTURES[span.label](self._context(span, rest), t - span.start)
             pose = G.blend(pose, target, w)
             if w >= best:
@@ -794,7 +808,7 @@ class LeaderHuman:
             pose = self._act(act, t, pose, rest)
         for take in self._takes:
             pose = self._take(take, t, dt, pose, rest)
-        self._pose, self._shown = pose, shown
+        self._pose, self._shown, self._offering = pose, shown, offering
         pos, rot, _ = G.forward(self.dims, self.root, pose)
         self.data.mocap_pos[self._mocap] = pos
         self.data.mocap_quat[self._mocap] = G.quat_from_mat(rot)
