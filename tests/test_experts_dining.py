@@ -44,6 +44,21 @@ def test_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
         assert 2.0 <= result.time_s < 15.0
 
 
+def test_pick_plate_from_table_leaves_the_tissue_in_its_box() -> None:
+    # out-of-distribution layout 0 puts the plate's rim grasp 14 cm from the tissue box: the
+    # approach above the rim brushed the tissue out of the box (a neighbour of the goal is no
+    # part of the move's goal, ScriptedExpert.sweeps) before the detour over it
+    tilt = [0.0]
+
+    def on_step(world: World, human: object, policy: object) -> None:
+        z = world.data.xmat[world.objects["tissue"].body_id].reshape(3, 3)[2, 2]
+        tilt[0] = max(tilt[0], float(np.degrees(np.arccos(np.clip(z, -1.0, 1.0)))))
+
+    result = run_episode("dining", "pick_plate_from_table", layout_seed=0, person_seed=0, ood=True, on_step=on_step)
+    assert result.success
+    assert tilt[0] < 10.0  # it was 90: the tissue lay on its side
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("skill", WORKING)
 def test_expert_sweep(skill: str) -> None:

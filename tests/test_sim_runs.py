@@ -140,9 +140,10 @@ def test_the_tick_log_says_each_experts_phase_and_progress(tmp_path: Path) -> No
     records = read_log(log_path)
     picking = [r for r in records if r["skill"] == "pick_can"]
     phases = [r["phase"] for r in picking]
-    # pick_can raises the right hand, rises over the table, goes above the can, then waving
-    # interrupts it: place_can, its reverse, takes over
-    assert phases[0] in ("raise_right", "raise_behind_right") and "above" in phases
+    # pick_can raises the right hand (straight up first when the swing would pass the can),
+    # rises over the table, goes above the can, then waving interrupts it: place_can, its
+    # reverse, takes over
+    assert phases[0] in ("raise_right", "raise_behind_right", "detour_up_right") and "above" in phases
     assert all(0.0 <= r["progress"] <= 1.0 for r in picking)
     assert [r["progress"] for r in picking] == sorted(r["progress"] for r in picking)  # never goes back
     idle = [r for r in records if r["skill"] == "idle"]

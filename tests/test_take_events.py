@@ -1,4 +1,5 @@
-"""``take`` events: the script's human takes what the robot holds out, and only then."""
+"""Hand-overs with the script's human (`take` events, the grasp rules): the human takes what the
+robot holds out, and only then; the robot takes from the human only what the human holds out."""
 
 from __future__ import annotations
 
@@ -10,6 +11,34 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 from rhino_bt.scenario import TakeEvent
+
+
+def _leader(world, person, events, scenario: str, **kw):  # type: ignore[no-untyped-def]
+    """The script's human in ``world``, wired to its hand-over bookkeeping as in ``run_sim``."""
+    from rhino_bt.sim.human import LeaderHuman
+
+    return LeaderHuman(
+        world.model,
+        world.data,
+        person,
+        events,
+        scenario,
+        on_hold=world.hold,
+        offered=world.offering,
+        holder_of=world.holder_of,
+        **kw,
+    )
+
+
+def _close_right_hand(world) -> None:  # type: ignore[no-untyped-def]
+    """The robot's right fingers closed, measured and commanded: a closed hand keeps its grasp."""
+    from rhino_bt.robots.h1 import H1
+    from rhino_bt.sim.experts.base import HAND_CLOSED
+
+    closed = world.robot_q()
+    closed[H1.groups["right_hand"].slice] = HAND_CLOSED
+    world.set_robot_q(closed)
+    world.set_ctrl(closed)
 
 
 def test_dsl_accepts_take_events_with_a_default_wait() -> None:
@@ -28,23 +57,14 @@ def test_dsl_rejects_bad_take_events() -> None:
 
 
 def _world_with_plate_in_the_robots_hand():  # type: ignore[no-untyped-def]
-    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.human import Person
     from rhino_bt.sim.world import build_world
 
     person = Person.sample(0)
     world = build_world("dining", seed=0, person=person)
     world.set_object_pose("plate", (0.42, 0.06, 1.16))
     world.hold("plate", "robot_left")
-    human = LeaderHuman(
-        world.model,
-        world.data,
-        person,
-        [TakeEvent(0.5, "plate", within_s=5.0)],
-        "dining",
-        on_hold=world.hold,
-        offered=world.offering,
-        holder_of=world.holder_of,
-    )
+    human = _leader(world, person, [TakeEvent(0.5, "plate", within_s=5.0)], "dining")
     return world, human
 
 
@@ -88,42 +108,29 @@ def test_an_offer_lapses_when_no_longer_said() -> None:
 
 def test_a_hand_reaching_in_for_the_safety_distance_takes_nothing() -> None:
     # a hand_near event brings the human's hand right to the robot's: an intrusion, not a
-    # hand-over; the robot keeps the sponge it holds
+    # hand-over; the robot keeps the sponge it holds, even while it holds it out
     import numpy as np
 
     from rhino_bt.scenario import HandNearEvent
     from rhino_bt.sim.grasp import HUMAN_TAKE_M
-    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.human import Person
     from rhino_bt.sim.world import build_world
 
     person = Person.sample(0)
     world = build_world("dining", seed=0, person=person)
-    from rhino_bt.robots.h1 import H1
-    from rhino_bt.sim.experts.base import HAND_CLOSED
-
-    closed = world.robot_q()
-    closed[H1.groups["right_hand"].slice] = HAND_CLOSED  # a closed hand keeps its grasp
-    world.set_robot_q(closed)
-    world.set_ctrl(closed)
+    _close_right_hand(world)
     world.set_object_pose("sponge", (0.42, -0.1, 1.16))
     assert world.grasp is not None
     world.grasp.engage("robot_right", "sponge")
     world.hold("sponge", "robot_right")
-    human = LeaderHuman(
-        world.model,
-        world.data,
-        person,
-        [HandNearEvent(0.2, 2.0)],
-        "dining",
-        robot_point_fn=lambda: world.object_pos("sponge"),
-        on_hold=world.hold,
-        offered=world.offering,
-        holder_of=world.holder_of,
+    human = _leader(
+        world, person, [HandNearEvent(0.2, 2.0)], "dining", robot_point_fn=lambda: world.object_pos("sponge")
     )
     world.grasp.human = human
     nearest, busy = np.inf, set()
     for k in range(75):
         t = k / 30
+        world.offer("sponge")  # even held out, it is not taken by an intruding hand
         human.step(t)
         world.step(round((1 / 30) / float(world.model.opt.timestep)))
         palm = world.grasp.human_palm("human_left")
@@ -145,24 +152,14 @@ def test_a_handshake_with_the_hand_that_carries_the_book_takes_nothing() -> None
     from rhino_bt.robots.kinematics import H1Kinematics
     from rhino_bt.scenario import IntentionEvent
     from rhino_bt.sim.experts.motions import motion_expert
-    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.human import Person
     from rhino_bt.sim.world import build_world
 
     person = Person.sample(2)
     world = build_world("office", seed=1, person=person)
     q0 = H1.idle_pose({})
     world.set_robot_q(q0)
-    human = LeaderHuman(
-        world.model,
-        world.data,
-        person,
-        [IntentionEvent(0.3, "shaking_hand", 4.0)],
-        "office",
-        holding={"book": "right"},
-        on_hold=world.hold,
-        offered=world.offering,
-        holder_of=world.holder_of,
-    )
+    human = _leader(world, person, [IntentionEvent(0.3, "shaking_hand", 4.0)], "office", holding={"book": "right"})
     assert world.grasp is not None
     world.grasp.human = human
     human.step(0.0)
@@ -181,3 +178,49 @@ def test_a_handshake_with_the_hand_that_carries_the_book_takes_nothing() -> None
     assert human.offering == set()
     assert closed_on_book > 0  # the robot's closing fingers did touch the book
     assert holders == {"human_right"}  # and the human kept it throughout
+
+
+def test_a_free_human_hand_takes_only_what_the_robot_holds_out() -> None:
+    # the left hand mimes handing the cap (it is on its rack) right where the robot holds the
+    # stamp: the human takes nothing until the robot says it holds the stamp out
+    import numpy as np
+
+    from rhino_bt.scenario import IntentionEvent
+    from rhino_bt.sim.grasp import HUMAN_TAKE_M
+    from rhino_bt.sim.human import Person
+    from rhino_bt.sim.world import build_world
+
+    person = Person.sample(0)
+    world = build_world("office", seed=0, person=person)
+    human = _leader(world, person, [IntentionEvent(0.2, "handing_cap", 3.0)], "office")
+    assert world.grasp is not None
+    world.grasp.human = human
+    tick = round((1 / 30) / float(world.model.opt.timestep))
+    t = 0.0
+    while t < 1.2:  # the hand out, empty
+        t += 1 / 30
+        human.step(t)
+    palm = world.grasp.human_palm("human_left")
+    assert palm is not None
+    _close_right_hand(world)
+    world.set_object_pose("stamp", tuple(palm))
+    world.grasp.engage("robot_right", "stamp")  # held by the robot, in the human's open hand
+    nearest, holders = np.inf, set()
+    for _ in range(20):
+        t += 1 / 30
+        world.data.time = t
+        human.step(t)
+        world.step(tick)
+        here = world.grasp.human_palm("human_left")
+        assert here is not None
+        nearest = min(nearest, float(np.linalg.norm(here - world.object_pos("stamp"))))
+        holders.add(world.holder_of("stamp"))
+    assert nearest < HUMAN_TAKE_M  # a hand this close takes what is held out to it
+    assert holders == {"robot_right"}  # but nothing was
+    for _ in range(5):
+        t += 1 / 30
+        world.data.time = t
+        world.offer("stamp")
+        human.step(t)
+        world.step(tick)
+    assert world.holder_of("stamp") == "human_left"  # held out: taken

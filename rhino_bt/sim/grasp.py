@@ -20,12 +20,13 @@ constraint**, named as such and engaged only by physical conditions:
     ``offering``: a handing gesture's object); a robot hand that closes on anything else the
     human holds (a handshake with the hand that carries the book) takes nothing.
   * a **human** hand takes an object the robot holds (one the robot did not take from a
-    human) when the human's palm comes within :data:`HUMAN_TAKE_M` of it (the human's geoms
-    have no contacts, so distance stands in for touch) and that hand is free (the
-    ``LeaderHuman``'s ``busy_hands``: not carrying anything, no prop such as the cheers
-    bottle, no touching disturbance such as ``touch_plate`` under way, not the hand reaching in
-    during a ``hand_near`` event), or when the
-    ``LeaderHuman`` attaches it (a ``take_can`` / ``snatch_sponge``
+    human) while the robot holds it out (``world.offering``: the hand-over experts' wait for
+    the take) or during a taking disturbance (:data:`TAKING_ACTS`), when the human's palm
+    comes within :data:`HUMAN_TAKE_M` of it (the human's geoms have no contacts, so distance
+    stands in for touch) and that hand is free (the ``LeaderHuman``'s ``busy_hands``: not
+    carrying anything, no prop such as the cheers bottle, no touching disturbance such as
+    ``touch_plate`` under way, not the hand reaching in during a ``hand_near`` event); or
+    when the ``LeaderHuman`` attaches it (a ``take_can`` / ``snatch_sponge``
     disturbance). Then ``held_by`` names the human hand and the robot's weld is released at
     once (the two never fight over the object); that robot hand engages on the object again
     only after it has opened. While the ``LeaderHuman``'s ``attach`` stand-in carries an
@@ -299,7 +300,9 @@ class GraspConstraints:
             taker: str | None = None
             if given in attached:
                 taker = f"human_{attached[given]}"
-            elif not (self.world.held_by.get(given) or "").startswith("human"):
+            elif (self.world.offering(given) or act in TAKING_ACTS) and not (
+                self.world.held_by.get(given) or ""
+            ).startswith("human"):
                 for hholder in self.human_body:
                     if (hholder, given) not in self.eq or hholder in self.engaged:
                         continue

@@ -30,8 +30,10 @@ timeline:
   #    resumes 5 ticks after the hand has left.
   - {t: 28.0, hand_near_s: 1.0}
   # 5. The human holds out the cap again, but it is on the rack: settle_cap requires
-  #    {cap: human}, which no resolvable skill reaches: refused (~35.7 s).
-  - {t: 35.0, intention: handing_cap, hold_s: 1.0}
+  #    {cap: human}, which no resolvable skill reaches: refused (~36.7 s; late enough for the
+  #    experts' stamp_paper, which ends as late as ~35 s when it detours over the cap, plus the
+  #    30 quiet ticks after it).
+  - {t: 36.0, intention: handing_cap, hold_s: 1.0}
   # 6. Retrieve the file: place_stamp starts (~38.7 s; it would end at ~42.7 s)...
   - {t: 38.0, intention: retrieve_file, hold_s: 1.0}
   # 7. ...interrupted by pointing at the book, held 2 s (> 1.2 s): place_stamp is interrupted

@@ -56,6 +56,11 @@ TRANSIT_FAR_M = 0.12
 """A goal this far away horizontally (m) is a crossing."""
 SWEEP_MARGIN_M = 0.03
 """A hand point this close to a free object's bounding box (m) touches it (:meth:`ScriptedExpert.sweeps`)."""
+OVER_M = 0.06
+"""A move whose palm ends this close to an object's footprint (m, horizontally, margin included)
+goes to it on purpose (:meth:`ScriptedExpert.sweeps`): a pick's approach above its object, 7 cm
+to the side. Further out, a neighbour of the goal counts: the approach to the plate's rim
+beside the tissue box brushed the tissue out of it."""
 CLEAR_MARGIN_M = 0.01
 """The clearance a hand going straight up keeps from the objects over it (m, :class:`TableClearance`)."""
 SWEEP_SAMPLES = 12
@@ -424,7 +429,7 @@ class ScriptedExpert:
         """The free objects the ``side`` hand would touch on the joint-space move ``q0`` -> ``q1``.
 
         An object is left out when the move goes to it on purpose (the hand ends the move
-        touching it, or over it: within :data:`TRANSIT_FAR_M` of its footprint), when the move
+        touching it, or over it: within :data:`OVER_M` of its footprint), when the move
         leaves it (the hand touches it where the move starts: it has just let go of it) or when
         a hand holds it.
         """
@@ -433,7 +438,7 @@ class ScriptedExpert:
         goal = self.palm_of(q1, side)[:2]
         for name, lo, hi in self.object_boxes():
             centre, half = (lo + hi) / 2.0, float(hi[0] - lo[0]) / 2.0
-            over = float(np.linalg.norm(goal - centre[:2])) <= half + TRANSIT_FAR_M
+            over = float(np.linalg.norm(goal - centre[:2])) <= half + OVER_M
             if over or inside(end, lo, hi) or inside(start, lo, hi):  # touched at the end, or left
                 continue
             boxes.append((name, lo, hi))
