@@ -100,11 +100,13 @@ def seed_poses(profile: RobotProfile, q: np.ndarray, side: str) -> list[np.ndarr
     return out
 
 
-def nearest_good(cands: list[tuple[float, np.ndarray]], q: np.ndarray, sl: slice, ok: float) -> np.ndarray:
+def nearest_good(
+    cands: list[tuple[float, np.ndarray]], q: np.ndarray, sl: slice, ok: float
+) -> tuple[float, np.ndarray]:
     """Among the (cost, joints) candidates whose cost is at most ``ok``, the one whose ``sl``
-    joints are nearest ``q``'s (the first of equals)."""
+    joints are nearest ``q``'s (the first of equals), as (cost, joints)."""
     near = [(float(np.linalg.norm(c[sl] - q[sl])), i) for i, (e, c) in enumerate(cands) if e <= ok]
-    return cands[min(near)[1]][1]
+    return cands[min(near)[1]]
 
 
 def inside(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
@@ -827,6 +829,6 @@ def carry_reach(
         for q0 in seed_poses(prof, q, side):
             cand, e = solve(q0)
             cands.append((e, cand))
-        best = nearest_good(cands, q, sl, max(min(e for e, _ in cands), CARRY_TOL_M))
+        _, best = nearest_good(cands, q, sl, max(min(e for e, _ in cands), CARRY_TOL_M))
     out: np.ndarray = best
     return out

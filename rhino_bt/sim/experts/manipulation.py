@@ -13,11 +13,11 @@ to the reach stand-in for the others.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from itertools import pairwise
 
 import numpy as np
 
 from rhino_bt.sim.experts.base import (
-    _IK_SEEDS,
     HAND_CLOSED,
     HAND_OPEN,
     TRANSIT_FAR_M,
@@ -25,6 +25,8 @@ from rhino_bt.sim.experts.base import (
     Reaction,
     ScriptedExpert,
     carry_reach,
+    nearest_good,
+    seed_poses,
     solve_arm,
 )
 
@@ -155,11 +157,9 @@ class PlaceExpert(ScriptedExpert):
             # (unless the line meets something standing high there: the cap on its rack)
             high = max(float(self.palm_of(q, side)[2]), float(spot[2] + offset[2]) + ACROSS_M)
             goal = np.array([spot[0] + offset[0], spot[1] + offset[1], high])
-            steps, here, boxes = list(self.palm_line(q, side, goal, "across", 0.1)), q, self.object_boxes()
-            clear = True
-            for step in steps:
-                clear = clear and not self.line_hits(here, step.target, side, boxes, ends=True)
-                here = step.target
+            steps, boxes = list(self.palm_line(q, side, goal, "across", 0.1)), self.object_boxes()
+            way = [q, *(step.target for step in steps)]
+            clear = not any(self.line_hits(a, b, side, boxes, ends=True) for a, b in pairwise(way))
             for step in steps if clear else ():
                 q = step.target
                 yield step
@@ -324,18 +324,13 @@ class StampPaper(ScriptedExpert):
             best, cost = self._solve_upright(best, rel, goal, 30 if k < n else iterations, tilt)
         if cost <= _UPRIGHT_OK or not seeds:
             return best
-        sign = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
         cands = [(cost, best)]
-        for seed in _IK_SEEDS:
-            q0 = q.copy()
-            q0[sl] = seed * sign
+        for q0 in seed_poses(self.profile, q, "right"):
             q0 = self.reach(q0, "right", point + (self.palm_of(q0, "right") - self._stamp_pose(q0, rel)[0]))
             cand, c = self._solve_upright(q0, rel, point, iterations)
             cands.append((c, cand))
-        low = min(c for c, _ in cands)
-        ok = max(low, _UPRIGHT_OK)
-        good = [(float(np.linalg.norm(qq[sl] - q[sl])), i) for i, (c, qq) in enumerate(cands) if c <= ok]
-        return cands[min(good)[1]][1]
+        _, chosen = nearest_good(cands, q, sl, max(min(c for c, _ in cands), _UPRIGHT_OK))
+        return chosen
 
     def _clearance(self, qa: np.ndarray, qb: np.ndarray, rel: np.ndarray) -> float:
         """The lowest height (world z) of the stamp's origin on the joint-space line ``qa`` -> ``qb``."""

@@ -33,6 +33,7 @@ from rhino_bt.sim.experts.base import (
     Phase,
     ScriptedExpert,
     carry_reach,
+    nearest_good,
     seed_poses,
     solve_arm,
 )
@@ -94,9 +95,7 @@ def reach_point(
     cands = [(cost, best)]
     for q0 in seed_poses(expert.profile, q, side):
         cands.append(solve(q0)[::-1])
-    ok = max(min(c for c, _ in cands) * 1.5, _FIT_OK)
-    near = [(float(np.linalg.norm(qq[sl] - q[sl])), i) for i, (c, qq) in enumerate(cands) if c <= ok]
-    c, qq = cands[min(near)[1]]
+    c, qq = nearest_good(cands, q, sl, max(min(c for c, _ in cands) * 1.5, _FIT_OK))
     return qq, c
 
 
