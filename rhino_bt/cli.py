@@ -16,8 +16,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rhino_bt.errors import RhinoError, ScenarioError
+from rhino_bt.worlds import WORLD_NAMES
 
-DEMO_SCRIPT = Path(__file__).resolve().parent.parent / "scenarios" / "scripts" / "dining_demo.yaml"
+SCRIPTS_DIR = Path(__file__).resolve().parent.parent / "scenarios" / "scripts"
+DEMO_SCRIPT = SCRIPTS_DIR / "dining_demo.yaml"
 
 _TICK_EPILOG = """\
 examples:
@@ -38,6 +40,9 @@ examples:
       the office demo in simulation, checked, with a video (head camera | third person)
   rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --layout 3 --person 11 --ood
       another table layout, another simulated person, the out-of-distribution scene
+  rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --check --perturb 2
+      the demo under perturbation seed 2: object and robot start poses, the human's timing
+      and style and the contacts nudged within realistic bands (K = 0: none)
   rhino-bt tick scenarios/scripts/dining_demo.yaml --robot h1 --iface lo --domain 1 --check
       the demo over DDS against `rhino-bt sim-bridge` (or the real H1: --iface eth0, domain 0;
       read docs/robot.md first), timed stand-in policies, in real time
@@ -82,6 +87,14 @@ examples:
       the out-of-distribution scenes (other colours, clothing, clutter), saved to ood.json
   rhino-bt eval experts --scenario office --skill pick_book --ood
       one skill only (repeat --skill for several), out of distribution
+  rhino-bt eval experts --scenario scenarios/office.yaml --layouts 5
+      a scenario file instead of a name (your own, in a simulated world: what the simulation
+      lacks for it is listed, exit status 2)
+  rhino-bt eval experts --scenario dining --layouts 40 --perturb 1
+      every skill under perturbation seed 1 (saved to runs/eval_experts_dining_p1.json)
+  rhino-bt eval demos --scenario office --perturb 1-5 --jobs 2
+      the office demo's --check for layouts 0..2 x people 0..2 x perturbation seeds 1..5
+      (45 whole runs, two at a time): each verdict, the pass rate, runs/eval_demos_office_demo.json
   rhino-bt eval safety --scenario dining --episodes 200 --plot latency.png
       200 episodes (skills in turn, seeded layouts and people), each run without and with a
       human hand crossing the moving arm's path: per skill the ticks from the threshold
@@ -89,6 +102,39 @@ examples:
       success with and without the intrusion; saved to runs/eval_safety_dining.json
 the progress bar goes to stderr; the exit status is 0 whatever the success rates.
 """
+
+
+def _add_perturb(p: argparse._ActionsContainer) -> None:
+    p.add_argument(
+        "--perturb",
+        type=_non_negative,
+        default=0,
+        metavar="K",
+        help="perturbation seed: 0 = none (default); K >= 1 nudges object and robot start poses, the "
+        "human's timing and style, and the contact parameters, seeded and reproducible (docs/sim.md)",
+    )
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, not {value}")
+    return value
+
+
+def _seeds(text: str) -> list[int]:
+    """``K``, ``A-B`` or ``A,B,C``: perturbation seeds, each 0 or more."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        first, dash, last = part.strip().partition("-")
+        lo, hi = _non_negative(first), _non_negative(last) if dash else None
+        if hi is not None and hi < lo:
+            raise argparse.ArgumentTypeError(f"an empty range: {part!r}")
+        seeds.extend(range(lo, (hi if hi is not None else lo) + 1))
+    return seeds
 
 
 def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -102,19 +148,37 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "what",
-        choices=("experts", "safety"),
-        help="what to evaluate: experts = the manipulation experts; safety = the guard against hand intrusions",
+        choices=("experts", "safety", "demos"),
+        help="what to evaluate: experts = the manipulation experts; safety = the guard against hand intrusions; "
+        "demos = a demo script's --check over layouts, people and perturbation seeds",
     )
     p.add_argument(
-        "--scenario", required=True, choices=("dining", "office"), help="the scenario (scenarios/NAME.yaml)"
+        "--scenario", metavar="NAME|FILE",
+        help="the scenario: a name of scenarios/ (dining, office) or a scenario file (demos: the script "
+        "scenarios/scripts/NAME_demo.yaml)",
+    )
+    p.add_argument("--script", metavar="FILE", help="demos: the script to check (default: the scenario's demo)")
+    p.add_argument(
+        "--layouts", type=int, metavar="N",
+        help="table layouts, seeds 0..N-1 (default: 40 per skill for experts, 3 for demos)",
     )
     p.add_argument(
-        "--layouts", type=int, default=40, metavar="N", help="table layouts per skill, seeds 0..N-1 (default: 40)"
-    )
-    p.add_argument(
-        "--people", type=int, default=1, metavar="N", help="simulated people per layout, seeds 0..N-1 (default: 1)"
+        "--people", type=int, metavar="N",
+        help="simulated people per layout, seeds 0..N-1 (default: 1 for experts, 3 for demos)",
     )
     p.add_argument("--ood", action="store_true", help="the out-of-distribution scenes")
+    p.add_argument(
+        "--perturb",
+        type=_seeds,
+        default=None,
+        metavar="K",
+        help="perturbation seed: 0 = none (default); K >= 1 nudges object and robot start poses, the "
+        "human's timing and style, and the contact parameters (docs/sim.md); demos also take a range "
+        "A-B or a list A,B,C (default for demos: 1-5)",
+    )
+    p.add_argument(
+        "--jobs", type=int, default=1, metavar="N", help="demos: runs at once, one process each (default: 1)"
+    )
     p.add_argument(
         "--skill",
         action="append",
@@ -191,6 +255,7 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sim.add_argument("--layout", type=int, default=0, metavar="N", help="seed of the table layout (default: 0)")
     sim.add_argument("--person", type=int, metavar="N", help="seed of the simulated person (default: the script's)")
     sim.add_argument("--ood", action="store_true", help="the out-of-distribution scene (colours, clothing, clutter)")
+    _add_perturb(sim)
     sim.add_argument("--video", metavar="FILE.mp4", help="write a video: head camera and third person, 30 fps")
     sim.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (needs a display)")
     sim.add_argument(
@@ -213,14 +278,17 @@ def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "bench",
         help="measure tick cost against the plain state machine, and compile time",
         description=(
-            "Tick the dining tree on the demo script and the paper's Algorithm 1 as a plain state "
-            "machine on the same script; compare their outputs and print the tick costs side by "
-            "side with their ratio, and the compile time of dining.yaml."
+            "Tick the tree of a script's scenario (by default the dining demo's) and the paper's "
+            "Algorithm 1 as a plain state machine on the same script; compare their outputs and print "
+            "the tick costs side by side with their ratio, and the compile time of that scenario."
         ),
         epilog=_BENCH_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--script", metavar="FILE", default=str(DEMO_SCRIPT), help="the script to drive both with")
+    p.add_argument(
+        "--script", metavar="FILE", default=str(DEMO_SCRIPT),
+        help="the script to drive both with; its scenario's tree is ticked (default: the dining demo)",
+    )
     p.add_argument("--repeat", type=int, default=3, help="how many runs of each (default: 3)")
     p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     p.add_argument("--sim", action="store_true", help="instead: how fast --sim runs, headless and with --video")
@@ -239,6 +307,8 @@ examples:
       rhino-bt tick scenarios/scripts/dining_demo.yaml --robot h1 --iface lo --domain 1 --check
   rhino-bt sim-bridge --world office --seconds 60
       the office world with no human, for 60 s
+  rhino-bt sim-bridge --scenario scenarios/office.yaml --seconds 60
+      the same, the world taken from a scenario file (or a name of scenarios/)
 needs pip install '.[h1]' (Cyclone DDS 0.10.x); stops on Ctrl-C or SIGTERM.
 """
 
@@ -255,8 +325,15 @@ def _add_sim_bridge(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         epilog=_BRIDGE_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--world", choices=("dining", "office"), help="the world (default: the script's, else dining)")
-    p.add_argument("--script", metavar="FILE", help="the script the simulated human plays (default: no human)")
+    p.add_argument(
+        "--world", choices=WORLD_NAMES, help="the world (default: the script's or the scenario's, else dining)"
+    )
+    given = p.add_mutually_exclusive_group()
+    given.add_argument("--script", metavar="FILE", help="the script the simulated human plays (default: no human)")
+    given.add_argument(
+        "--scenario", metavar="NAME|FILE",
+        help="serve this scenario's world, no human: a name of scenarios/ (dining, office) or a scenario file",
+    )
     p.add_argument("--domain", type=int, default=1, metavar="N", help="DDS domain (default: 1)")
     p.add_argument("--iface", default="lo", metavar="NAME", help="network interface (default: lo)")
     p.add_argument("--layout", type=int, default=0, metavar="N", help="seed of the table layout (default: 0)")
@@ -267,12 +344,24 @@ def _add_sim_bridge(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def _cmd_sim_bridge(args: argparse.Namespace) -> int:
     from rhino_bt import dsl
+    from rhino_bt.backends.h1_dds import require_cyclonedds
+    from rhino_bt.sim.support import require_sim, resolve_scenario
 
     script = dsl.load_script(args.script) if args.script else None
-    world = args.world or (script.scenario.world if script is not None else "dining")
-    if script is not None and script.scenario.world != world:
-        print(f"rhino-bt sim-bridge: the script plays the {script.scenario.world} world, not {world}", file=sys.stderr)
-        return 2
+    scenario = script.scenario if script is not None else None
+    if args.scenario:
+        scenario = resolve_scenario(args.scenario)
+    world = args.world or (scenario.world if scenario is not None else "dining")
+    if scenario is not None:
+        source = args.script or args.scenario
+        require_sim(
+            scenario, "sim-bridge", source=source, timeline=script.timeline if script is not None else (),
+            instead="tick --dry runs a script without the simulation and DDS",
+        )
+        if scenario.world != world:
+            print(f"rhino-bt sim-bridge: {source} plays the {scenario.world} world, not {world}", file=sys.stderr)
+            return 2
+    require_cyclonedds("sim-bridge")
     from rhino_bt.sim.bridge import make_bridge, serve
 
     bridge = make_bridge(
@@ -321,16 +410,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from rhino_bt.bench import bench_command, bench_sim_command
 
     if args.dds:
+        from rhino_bt.backends.h1_dds import require_cyclonedds
         from rhino_bt.bench import bench_dds_command
 
+        require_cyclonedds("bench --dds")
         return bench_dds_command(args)
     status: int = bench_sim_command(args) if args.sim else bench_command(args)
     return status
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from rhino_bt.sim.evaluate import eval_experts_command
-
+    if args.what == "demos":
+        return _cmd_eval_demos(args)
+    if not args.scenario:
+        print(f"rhino-bt eval {args.what}: --scenario NAME|FILE is needed (e.g. --scenario dining)", file=sys.stderr)
+        return 2
+    perturbs = args.perturb if args.perturb is not None else [0]
+    if len(perturbs) != 1:
+        print(f"rhino-bt eval {args.what}: --perturb takes one seed here (rerun for each)", file=sys.stderr)
+        return 2
     if args.what == "safety":
         from rhino_bt.sim.eval_safety import eval_safety_command
 
@@ -338,14 +436,55 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             print("rhino-bt eval safety: --episodes must be at least 1", file=sys.stderr)
             return 2
         if args.ood:
-            print("rhino-bt eval safety: --ood is for eval experts only", file=sys.stderr)
+            print("rhino-bt eval safety: --ood is for eval experts and demos only", file=sys.stderr)
             return 2
-        return eval_safety_command(args.scenario, episodes=args.episodes, json_path=args.json, plot_path=args.plot)
-    if args.layouts < 1 or args.people < 1:
+        return eval_safety_command(
+            args.scenario, episodes=args.episodes, json_path=args.json, plot_path=args.plot, perturb=perturbs[0]
+        )
+    from rhino_bt.sim.evaluate import eval_experts_command
+
+    layouts = 40 if args.layouts is None else args.layouts
+    people = 1 if args.people is None else args.people
+    if layouts < 1 or people < 1:
         print("rhino-bt eval: --layouts and --people must be at least 1", file=sys.stderr)
         return 2
     return eval_experts_command(
-        args.scenario, layouts=args.layouts, people=args.people, ood=args.ood, json_path=args.json, skills=args.skill
+        args.scenario,
+        layouts=layouts,
+        people=people,
+        ood=args.ood,
+        json_path=args.json,
+        skills=args.skill,
+        perturb=perturbs[0],
+    )
+
+
+def _cmd_eval_demos(args: argparse.Namespace) -> int:
+    from rhino_bt.sim.eval_demos import eval_demos_command
+
+    if args.script:
+        script = Path(args.script)
+    elif args.scenario:
+        script = SCRIPTS_DIR / f"{Path(args.scenario).stem}_demo.yaml"
+        if not script.is_file():
+            print(f"rhino-bt eval demos: no demo script {script}; name one with --script FILE", file=sys.stderr)
+            return 2
+    else:
+        print("rhino-bt eval demos: --script FILE or --scenario NAME is needed", file=sys.stderr)
+        return 2
+    layouts = 3 if args.layouts is None else args.layouts
+    people = 3 if args.people is None else args.people
+    if layouts < 1 or people < 1 or args.jobs < 1:
+        print("rhino-bt eval demos: --layouts, --people and --jobs must be at least 1", file=sys.stderr)
+        return 2
+    return eval_demos_command(
+        script,
+        layouts=layouts,
+        people=people,
+        perturbs=args.perturb if args.perturb is not None else [1, 2, 3, 4, 5],
+        ood=args.ood,
+        jobs=args.jobs,
+        json_path=args.json,
     )
 
 
@@ -361,13 +500,19 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         print("rhino-bt tick: --robot h1 needs --iface NAME (lo for rhino-bt sim-bridge; see docs/robot.md)",
               file=sys.stderr)
         return 2
+    if args.robot:
+        from rhino_bt.backends.h1_dds import require_cyclonedds
+
+        require_cyclonedds("tick --robot h1")
     if args.robot and args.dry_run:
         from rhino_bt.runtime.robot_session import dry_run_h1
 
         dry_run_h1(args.domain, args.iface, sys.stdout)
         return 0
-    if not args.sim and (args.video or args.viewer or args.ood or args.person is not None or args.layout):
-        print("rhino-bt tick: --video, --viewer, --layout, --person and --ood go with --sim", file=sys.stderr)
+    sim_only = args.video or args.viewer or args.ood or args.person is not None or args.layout or args.perturb
+    if not args.sim and sim_only:
+        print("rhino-bt tick: --video, --viewer, --layout, --person, --ood and --perturb go with --sim",
+              file=sys.stderr)
         return 2
     target = args.target or str(DEMO_SCRIPT)
     loaded = dsl.load(target)
@@ -383,6 +528,7 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         options = SimOptions(
             layout=args.layout, person=args.person, ood=args.ood, video=args.video,
             realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies,
+            perturb=args.perturb,
         )
         summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
         if args.video and not args.quiet:

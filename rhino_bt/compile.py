@@ -21,7 +21,8 @@ intention leads to which skill through which guard, resolver and interrupt::
             │       └── SkillLeaf "brush_with_sponge"
             └── SkillLeaf "idle"
 
-Cancel intentions have no branch: accepting one leaves no owner, and idle runs.
+Cancel intentions have no branch: accepting one leaves no owner, and idle runs (``rhino-bt
+render`` draws a note on AcceptIntention that says so).
 Each compiled tree has its own blackboard namespace; :class:`CompiledTree` is the runtime's
 handle on it (write a tick's inputs, tick, read the command).
 """

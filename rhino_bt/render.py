@@ -5,7 +5,8 @@
 - :func:`tree_dot` starts from py_trees' own :func:`py_trees.display.dot_tree` and redraws each
   rhino-bt node type in a shape and colour of its own (SkillLeaf by what it runs: manipulation,
   motion, idle, reverse, return to start), with a legend. Node labels are the ones
-  :mod:`rhino_bt.compile` gives (``pointing_can -> pick_can``, ``undo: place_can``).
+  :mod:`rhino_bt.compile` gives (``pointing_can -> pick_can``, ``undo: place_can``). Cancel has
+  no branch of its own, so a note on AcceptIntention says where it is handled.
 - :func:`occupancy_dot` draws the occupancy graph the resolver plans on (the paper's occupancy
   figure): one node per reachable state, one edge per skill that changes the state, solid for
   the skills the resolver may insert and dashed for the ones that need the human's part.
@@ -42,7 +43,7 @@ from rhino_bt.nodes.switch import IntentionSwitch
 from rhino_bt.occupancy import OccupancyGraph, State, initial_state, successors
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import H1, PROFILES
-from rhino_bt.scenario import Scenario, SkillKind
+from rhino_bt.scenario import OnInterrupt, Scenario, SkillKind
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 """The project folder (the one holding ``scenarios/`` and ``trees/``)."""
@@ -92,6 +93,7 @@ STYLES: dict[str, NodeStyle] = {
 
 _EDGE_UNDO = {"style": "dashed", "color": "#c92a2a", "label": "on interrupt", "fontcolor": "#c92a2a"}
 _EDGE_PREREQUISITE = {"color": "#868e96", "style": "dotted"}
+_EDGE_CANCEL = {"style": "dotted", "color": "#e67700", "arrowhead": "none"}
 
 
 def style_key(node: py_trees.behaviour.Behaviour) -> str | None:
@@ -201,6 +203,7 @@ def _legend_tree(graph: pydot.Dot) -> None:
                     "edges: parent -> child, children in tick order",
                     "dotted: a prerequisite the resolver may insert",
                     "dashed red: what undoes an interrupted skill",
+                    "note on AcceptIntention: where cancel is handled",
                 ]
             ),
             shape="note",
@@ -268,8 +271,56 @@ def tree_dot(tree: CompiledTree) -> pydot.Dot:
         elif isinstance(parent, OccupancyResolver) and child is not parent.children[-1]:
             attributes = dict(_EDGE_PREREQUISITE)
         graph.add_edge(_edge(source, target, attributes))
+    _cancel_note(graph, tree, nodes)
     _legend_tree(graph)
     return graph
+
+
+def cancel_lines(scenario: Scenario) -> list[str]:
+    """What a cancel does in this scenario, as the tree's cancel note says it; [] without one.
+
+    A cancel intention has no branch of its own (:mod:`rhino_bt.compile`): AcceptIntention
+    accepts it and clears the owner, the running branch stops (a manipulation through its undo
+    child) and the idle leaf runs. Manipulations with ``on_interrupt: finish`` or ``none`` have
+    no undo child: a cancel lets them finish.
+
+    Args:
+        scenario: a validated scenario.
+
+    Returns:
+        The note's lines.
+    """
+    cancels = [name for name, intention in scenario.intentions.items() if intention.is_cancel]
+    if not cancels:
+        return []
+    lines = [
+        ("intention " if len(cancels) == 1 else "intentions ")
+        + ", ".join(f"'{name}'" for name in cancels)
+        + " (cancel: true): no branch of its own (rule 4);",
+        f"AcceptIntention accepts it ({scenario.planner.cancel_frames} frames while a manipulation runs)",
+        "and clears the owner: the running branch stops, a manipulation",
+        "through its 'undo:' child, and the idle leaf runs",
+    ]
+    for mode in (OnInterrupt.FINISH, OnInterrupt.NONE):
+        kept = [s.name for s in scenario.skills.values() if s.is_manipulation and s.on_interrupt is mode]
+        if kept:
+            lines.append(f"not stopped, finish first (on_interrupt: {mode.value}): {', '.join(kept)}")
+    return lines
+
+
+def _cancel_note(graph: pydot.Dot, tree: CompiledTree, nodes: Mapping[str, py_trees.behaviour.Behaviour]) -> None:
+    """A note on AcceptIntention saying where cancel is handled (:func:`cancel_lines`)."""
+    lines = cancel_lines(tree.scenario)
+    accept = next((path for path, node in nodes.items() if isinstance(node, AcceptIntention)), None)
+    if not lines or accept is None:
+        return
+    graph.add_node(
+        _node(
+            "cancel_note",
+            {"label": _quote_lines(lines), "shape": "note", "style": "filled", "fillcolor": "#fff3bf", "fontsize": "9"},
+        )
+    )
+    graph.add_edge(_edge(accept, "cancel_note", _EDGE_CANCEL))
 
 
 def _state_label(scenario: Scenario, state: State) -> str:

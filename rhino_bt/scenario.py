@@ -26,6 +26,7 @@ from enum import Enum
 from types import MappingProxyType
 
 from rhino_bt.errors import Mark
+from rhino_bt.worlds import WORLDS
 
 HANDS: tuple[str, str] = ("left", "right")
 """The hands, in the paper's ``[L, R]`` order."""
@@ -348,18 +349,13 @@ class OutcomeEvent:
     mark: Mark = field(default=Mark("<default>"), compare=False)
 
 
-DISTURB_KINDS: tuple[str, ...] = ("take_can", "cover_paper", "snatch_sponge", "touch_plate")
-"""The disturbances a script's human can make (``disturb:`` events)."""
-
 DISTURB_OBJECTS: Mapping[str, tuple[str, str]] = MappingProxyType(
-    {
-        "take_can": ("can", "dining"),
-        "cover_paper": ("paper", "office"),
-        "snatch_sponge": ("sponge", "dining"),
-        "touch_plate": ("plate", "dining"),
-    }
+    {kind: (obj, world.name) for world in WORLDS.values() for kind, obj in world.disturbances.items()}
 )
-"""Disturbance -> (the object it acts on, the world that has it)."""
+"""Disturbance -> (the object it acts on, the world that has it), from :data:`rhino_bt.worlds.WORLDS`."""
+
+DISTURB_KINDS: tuple[str, ...] = tuple(DISTURB_OBJECTS)
+"""The disturbances a script's human can make (``disturb:`` events), in every world."""
 
 
 @dataclass(frozen=True)
@@ -379,10 +375,10 @@ class DisturbEvent:
 
 
 TAKE_OBJECTS: Mapping[str, str] = MappingProxyType(
-    {"plate": "dining", "tissue": "dining", "cap": "office", "book": "office"}
+    {obj: world.name for world in WORLDS.values() for obj in world.takes}
 )
 """What the robot hands to the human, so what a script's human can take (``take:`` events) ->
-the world that has it."""
+the world that has it (from :data:`rhino_bt.worlds.WORLDS`)."""
 
 TAKE_WITHIN_S = 10.0
 """How long a ``take`` event's human waits for the robot's offer by default (s)."""
@@ -407,19 +403,24 @@ class TakeEvent:
 TimelineEvent = IntentionEvent | HandNearEvent | PerceptionLostEvent | OutcomeEvent | DisturbEvent | TakeEvent
 
 
+ExpectedResult = SkillResult | tuple[SkillResult, ...]
+"""What ``expect.results`` says of one skill: the result of its last run, or of every run in order."""
+
+
 @dataclass(frozen=True)
 class Expectation:
     """What ``--check`` verifies at the end of a run; None fields are not checked.
 
     Args:
         skills: the skills started, in order (prerequisites and reverses included).
-        results: per skill, the result of its last run.
+        results: per skill, the result of its last ended run (one result), or the results of
+            all its ended runs in the order they ran (a tuple).
         final: the final value of some hands and state variables.
         refused: the intentions refused for lack of a path, in order.
     """
 
     skills: tuple[str, ...] | None = None
-    results: Mapping[str, SkillResult] | None = None
+    results: Mapping[str, ExpectedResult] | None = None
     final: Mapping[str, str] | None = None
     refused: tuple[str, ...] | None = None
     mark: Mark = field(default=Mark("<default>"), compare=False)

@@ -120,11 +120,10 @@ skills:
     start: [plate, sponge]
     end: ['-', '-']
     # Periodic: the robot rubs the sponge on the plate, and the paper's success condition is to
-    # keep brushing for 10 s. So the skill never ends by progress (threshold 1.0: progress never
-    # exceeds 1) but by its 10 s timeout, as in the released code; its result is `timeout`,
-    # which changes nothing since its end transition is [-, -].
-    timeout_s: 10
-    success: {threshold: 1.0, warmup_s: 2.0}
+    # keep brushing for 10 s. The released code ends it by a 10 s timeout whatever happened;
+    # here the policy reports success once it has brushed 10 s without a break, and a timeout
+    # (15 s) means the brushing failed: a sponge that slipped off the plate is seen.
+    timeout_s: 15
     # No reverse and nothing to undo: stopping brushing and withdrawing the sponge from the
     # plate to the start pose is all an interruption needs; both hands keep their objects.
     # (`finish` would ignore the human for up to 10 s.)

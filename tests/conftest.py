@@ -38,6 +38,9 @@ from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import Scenario, Script
 
+EXPERT_PERTURBATION = 1
+"""The perturbation seed the per-skill expert tests run under (rhino_bt.sim.perturb): an expert
+that succeeds only on the nominal trajectory fails them."""
 RATE = 30
 WINDOW = 5
 LEAD = 2

@@ -16,7 +16,7 @@ import pytest
 from rhino_bt import dsl
 from rhino_bt.baseline import AlgorithmOneMachine, Mode, run_baseline
 from rhino_bt.bench import first_difference, format_table, measure, run_row, timed_run
-from rhino_bt.nodes.planner import Role
+from rhino_bt.nodes.planner import Role, Unserved
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.session import run_dry
@@ -245,7 +245,7 @@ def test_rule_scripts_identical(toy_dir: Path, name: str, expected: list[tuple[s
     _, machine = assert_same(toy_script(toy_dir, name))
     assert roles(machine) == expected  # the script exercises what it is named after
     if name == "none":
-        assert [r.reason for r in machine.refusals] == ["dropped: the running skill finishes"]
+        assert [r.kind for r in machine.refusals] == [Unserved.DROPPED]
     if name == "refusal":
         assert machine.refused == ["pointing_table", "palmup", "palmup"]
     if name == "safety":

@@ -23,7 +23,9 @@ class Fake:
     time_s: float
 
 
-def fake_episode(scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool) -> Fake:
+def fake_episode(
+    scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool, perturb: int = 0
+) -> Fake:
     # pick_can succeeds on even layouts in 4 s; everything else always, in 2 s + person
     if skill_name == "pick_can":
         return Fake(layout_seed % 2 == 0, 4.0)

@@ -4,6 +4,7 @@ layouts and one out-of-distribution layout; the factory's fallbacks; the reactio
 from __future__ import annotations
 
 import pytest
+from conftest import EXPERT_PERTURBATION
 
 from rhino_bt.policies.standin import ReturnToStartPolicy
 from rhino_bt.robots.h1 import H1
@@ -34,7 +35,7 @@ def test_working_skills_have_experts() -> None:
 
 @pytest.mark.parametrize(("skill", "scenario", "seed", "ood"), CASES)
 def test_expert_succeeds(skill: str, scenario: str, seed: int, ood: bool) -> None:
-    result = run_episode(scenario, skill, layout_seed=seed, person_seed=seed % 4, ood=ood)
+    result = run_episode(scenario, skill, layout_seed=seed, person_seed=seed % 4, ood=ood, perturb=EXPERT_PERTURBATION)
     assert result.prepared
     assert result.success, result
     assert not result.timed_out

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import EXPERT_PERTURBATION
 
 from rhino_bt import cli
 from rhino_bt.robots.h1 import H1
@@ -58,7 +59,10 @@ def test_pick_book_hands_the_book_to_the_human(seed: int, ood: bool) -> None:
             track["holders"].append(holder)
         track.setdefault("shelf", world.layout["shelf"])
 
-    result = run_episode("office", "pick_book", layout_seed=seed, person_seed=seed % 4, ood=ood, on_step=watch)
+    result = run_episode(
+        "office", "pick_book", layout_seed=seed, person_seed=seed % 4, ood=ood, on_step=watch,
+        perturb=EXPERT_PERTURBATION,
+    )
     assert result.success, result
     assert not result.timed_out
     assert 3.0 <= result.time_s < 15.0
@@ -78,7 +82,9 @@ def test_pick_book_hands_the_book_to_the_human(seed: int, ood: bool) -> None:
 def test_eval_experts_skill_option_runs_only_that_skill(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     ran: list[str] = []
 
-    def episode(scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool) -> Any:
+    def episode(
+        scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool, perturb: int = 0
+    ) -> Any:
         ran.append(skill_name)
         return type("R", (), {"success": True, "time_s": 1.0})()
 

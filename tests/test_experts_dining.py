@@ -7,6 +7,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import EXPERT_PERTURBATION
 
 from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.policies.base import PolicyInput
@@ -34,14 +35,13 @@ def test_registered() -> None:
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
 def test_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
-    result = run_episode("dining", skill, layout_seed=seed, person_seed=seed % 4, ood=ood)
+    result = run_episode("dining", skill, layout_seed=seed, person_seed=seed % 4, ood=ood, perturb=EXPERT_PERTURBATION)
     assert result.prepared
     assert result.success, result
-    if skill == "brush_with_sponge":  # periodic: ends by its 10 s timeout, its check holding
-        assert result.timed_out
-    else:
-        assert not result.timed_out
-        assert 2.0 <= result.time_s < 15.0
+    assert not result.timed_out
+    assert 2.0 <= result.time_s < 15.0
+    if skill == "brush_with_sponge":  # periodic: success only after 10 s of unbroken brushing
+        assert result.time_s >= 10.0
 
 
 def test_pick_plate_from_table_leaves_the_tissue_in_its_box() -> None:

@@ -6,6 +6,7 @@ once the human has let go of the plate."""
 from __future__ import annotations
 
 import pytest
+from conftest import EXPERT_PERTURBATION
 
 from rhino_bt.scenario import IntentionEvent, TakeEvent
 from rhino_bt.sim.experts import EXPERTS
@@ -32,7 +33,9 @@ def test_registered() -> None:
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
 def test_handover_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
-    result = run_episode("dining", skill, layout_seed=seed, person_seed=seed if ood else seed % 4, ood=ood)
+    result = run_episode(
+        "dining", skill, layout_seed=seed, person_seed=seed if ood else seed % 4, ood=ood, perturb=EXPERT_PERTURBATION
+    )
     assert result.prepared
     assert result.success, result
     assert not result.timed_out

@@ -5,6 +5,7 @@ episode runs on to the skill's timeout; toggle_lamp presses the button through i
 from __future__ import annotations
 
 import pytest
+from conftest import EXPERT_PERTURBATION
 
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
@@ -39,7 +40,7 @@ def test_office_registry() -> None:
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
 def test_office_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
-    result = run_episode("office", skill, layout_seed=seed, person_seed=seed % 4, ood=ood)
+    result = run_episode("office", skill, layout_seed=seed, person_seed=seed % 4, ood=ood, perturb=EXPERT_PERTURBATION)
     assert result.prepared
     assert result.success, result
     assert not result.timed_out

@@ -6,6 +6,7 @@ and one out-of-distribution layout (pick_book has no expert yet)."""
 from __future__ import annotations
 
 import pytest
+from conftest import EXPERT_PERTURBATION
 
 from rhino_bt.scenario import TakeEvent
 from rhino_bt.sim.experts import EXPERTS
@@ -41,7 +42,9 @@ def test_human_scripts_are_valid_for_the_scenario() -> None:
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
 def test_office_handover_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
-    result = run_episode("office", skill, layout_seed=seed, person_seed=seed if ood else seed % 4, ood=ood)
+    result = run_episode(
+        "office", skill, layout_seed=seed, person_seed=seed if ood else seed % 4, ood=ood, perturb=EXPERT_PERTURBATION
+    )
     assert result.prepared
     assert result.success, result
     assert not result.timed_out

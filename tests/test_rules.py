@@ -24,6 +24,7 @@ from conftest import (
     timeout_ticks,
 )
 
+from rhino_bt.nodes.planner import Unserved
 from rhino_bt.robots.h1 import GROUPS, idle_pose
 
 STABLE, INTERRUPT, CANCEL, COOLDOWN = 20, 30, 20, 30
@@ -496,7 +497,7 @@ def test_none_completes_the_skill_and_drops_the_new_intention(harness: Harness) 
     assert stamp.end_tick == stamp.start_tick + RUN
     dropped = [x for x in r.summary.refusals if x.intention == "pointing_can"]
     assert len(dropped) == 1 and near(dropped[0].tick, accept_tick(2.0, INTERRUPT))
-    assert dropped[0].reason.startswith("dropped")
+    assert dropped[0].kind is Unserved.DROPPED and "on_interrupt: none" in dropped[0].reason
     assert r.summary.refused == []  # a drop is no refusal for lack of a path
     assert r.summary.final == {"left": "empty", "right": "empty"}
 

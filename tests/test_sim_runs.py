@@ -97,23 +97,30 @@ def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
     assert summary.final["left"] == "plate"
 
 
-def _demo_check(demo: str, layout: int, person: int) -> int:
+def _demo_check(demo: str, layout: int, person: int, perturb: int = 0) -> int:
     return main(
         [
             "tick", str(SCRIPTS / demo), "--sim", "--layout", str(layout), "--person", str(person),
-            "--check", "--quiet",
+            "--perturb", str(perturb), "--check", "--quiet",
         ]
     )
 
 
 @pytest.mark.parametrize(
-    ("demo", "layout", "person"), [("dining_demo.yaml", 1, 2), ("office_demo.yaml", 1, 2)]
+    ("demo", "layout", "person", "perturb"),
+    [
+        ("dining_demo.yaml", 1, 2, 1),
+        ("office_demo.yaml", 1, 2, 1),
+        ("dining_demo.yaml", 2, 1, 2),
+        ("office_demo.yaml", 2, 1, 2),
+    ],
 )
-def test_demo_passes_its_check_under_the_experts(demo: str, layout: int, person: int) -> None:
-    # the whole demo: every skill of the scenario, done by the scripted experts through the
-    # physics (hand-overs by the human's `take`s), the expect block holding; office (1, 2) is
-    # the run whose human shakes hands with the hand that holds the book
-    assert _demo_check(demo, layout, person) == 0  # 1: the expect block failed
+def test_demo_passes_its_check_under_perturbations(demo: str, layout: int, person: int, perturb: int) -> None:
+    # the whole demo, every skill done by the scripted experts through the physics, under a
+    # perturbation seed (object and robot start poses, the human's timing and style, contacts):
+    # a machine whose rounding happens to suit one trajectory cannot pass these by luck. Office
+    # (1, 2) is the run whose human shakes hands with the hand that holds the book.
+    assert _demo_check(demo, layout, person, perturb) == 0  # 1: the expect block failed
 
 
 _GRID = [

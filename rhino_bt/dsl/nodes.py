@@ -171,6 +171,28 @@ class Reader:
             return None
         return list(node.value)
 
+    def listed(self, node: Node, what: str, meaning: str) -> list[Node] | None:
+        """The items of a list; a single value written without brackets is one error and is
+        then read as the list it was meant to be, so that it causes no further errors.
+
+        Args:
+            node: the value node.
+            what: the key, for messages (``hands.left``).
+            meaning: what the list holds, for the hint (``the objects the left hand may hold``).
+
+        Returns:
+            The items (for ``cloth``: one item, for ``plate, cup``: two), or None for a map.
+        """
+        if not isinstance(node, ScalarNode) or is_null(node):
+            return self.sequence(node, what)
+        words = [word.strip() for word in str(node.value).split(",")]
+        self.error(
+            node,
+            f"expected a list for {what}, found {describe(node)}",
+            f"write [{', '.join(words)}]: {what} lists {meaning}",
+        )
+        return [ScalarNode("", word, node.start_mark, node.end_mark, style=node.style) for word in words]
+
     # ----------------------------------------------------------------------- scalars
 
     def scalar(self, node: Node, what: str) -> str | None:

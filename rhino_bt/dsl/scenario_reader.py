@@ -37,6 +37,7 @@ from rhino_bt.scenario import (
     SuccessSpec,
     frozen_map,
 )
+from rhino_bt.worlds import WORLD_NAMES
 
 SCENARIO_KEYS = (
     "scenario", "title", "robot", "world", "rate_hz", "hands", "state", "initial",
@@ -53,6 +54,7 @@ ARMS = tuple(a.value for a in Arm)
 ON_INTERRUPT = tuple(o.value for o in OnInterrupt)
 PLANNER_KEYS = ("window", "stable_frames", "interrupt_frames", "cancel_frames", "cooldown_frames")
 SAFETY_KEYS = ("threshold_m", "resume_margin_m", "resume_frames", "perception_timeout_frames")
+DEFAULT_ROBOT = "h1"
 
 
 def idle_skill() -> Skill:
@@ -247,8 +249,8 @@ def read_scenario(r: Reader, root: Node) -> Scenario | None:
         if text is not None:
             scenario_id = text
     title = _opt_string(r, top, "title", "")
-    robot = _opt_string(r, top, "robot", "h1")
-    world = _opt_string(r, top, "world", "")
+    robot = _read_robot(r, top)
+    world = _read_world(r, top)
     rate_hz = 30.0
     if "rate_hz" in top:
         value = r.number(top["rate_hz"].value, "rate_hz", low=0.0, low_open=True, high=1000.0)
@@ -309,6 +311,45 @@ def _opt_string(r: Reader, top: dict[str, Entry], key: str, default: str) -> str
     return default if text is None else text
 
 
+def _read_robot(r: Reader, top: dict[str, Entry]) -> str:
+    """The robot profile's name: one of ``rhino_bt.robots.h1.PROFILES`` (``h1`` when not given)."""
+    from rhino_bt.robots.h1 import PROFILES  # local: numpy only when a scenario is read
+
+    robot = _opt_string(r, top, "robot", DEFAULT_ROBOT)
+    if robot in PROFILES:
+        return robot
+    r.error(
+        top["robot"].value,
+        f"unknown robot '{robot}'",
+        f"{did_you_mean(robot, PROFILES)}; a new robot needs a profile in PROFILES of rhino_bt/robots/h1.py",
+    )
+    return DEFAULT_ROBOT
+
+
+def _read_world(r: Reader, top: dict[str, Entry]) -> str:
+    """The simulated world's name (``""``: none).
+
+    A near miss of a simulated world (``dinning``) is an error with a did-you-mean; any other
+    name is a warning, since only the simulation needs a world (``--dry`` and ``--robot h1``
+    run without one, and a scenario for a real room may name it).
+    """
+    world = _opt_string(r, top, "world", "")
+    if not world or world in WORLD_NAMES:
+        return world
+    node = top["world"].value
+    hint = did_you_mean(world, WORLD_NAMES)
+    if hint.startswith("did you mean"):
+        r.error(node, f"unknown world '{world}'", hint)
+    else:
+        r.warn(
+            node,
+            f"the simulation has no world '{world}'",
+            f"tick --sim, eval and sim-bridge need one of: {', '.join(WORLD_NAMES)}; "
+            "tick --dry and --robot h1 run without it",
+        )
+    return world
+
+
 def _read_hands(r: Reader, node: Node, domains: Domains) -> None:
     entries = r.mapping(node, "hands")
     if entries is None:
@@ -317,7 +358,7 @@ def _read_hands(r: Reader, node: Node, domains: Domains) -> None:
         if entry.key not in HANDS:
             r.error(entry.key_node, f"unknown hand '{entry.key}'", did_you_mean(entry.key, HANDS))
             continue
-        items = r.sequence(entry.value, f"hands.{entry.key}")
+        items = r.listed(entry.value, f"hands.{entry.key}", f"the objects the {entry.key} hand may hold")
         if items is None:
             continue
         objects: list[str] = []
@@ -353,7 +394,7 @@ def _read_state(r: Reader, node: Node, domains: Domains) -> None:
                 "declare what hands hold under 'hands'",
             )
             continue
-        items = r.sequence(entry.value, f"state.{name}")
+        items = r.listed(entry.value, f"state.{name}", f"every value '{name}' may take")
         if items is None:
             continue
         values: list[str] = []

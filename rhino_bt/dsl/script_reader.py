@@ -3,22 +3,22 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import MappingProxyType
 
-from yaml.nodes import MappingNode, Node
+from yaml.nodes import MappingNode, Node, SequenceNode
 
 from rhino_bt.dsl.nodes import Entry, Reader, describe
 from rhino_bt.dsl.scenario_reader import Domains, read_assignment
 from rhino_bt.errors import Diagnostic, Mark, did_you_mean
 from rhino_bt.scenario import (
-    DISTURB_KINDS,
     DISTURB_OBJECTS,
     TAKE_OBJECTS,
     TAKE_WITHIN_S,
     DisturbEvent,
     Expectation,
+    ExpectedResult,
     HandNearEvent,
     IntentionEvent,
     OutcomeEvent,
@@ -228,23 +228,58 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
     return event
 
 
+def _offered(scenario: Scenario | None, worlds_of: Mapping[str, str]) -> tuple[str, ...]:
+    """The names of ``worlds_of`` (name -> its world) that the scenario's world has; every name
+    when the scenario could not be read."""
+    if scenario is None:
+        return tuple(worlds_of)
+    return tuple(name for name, world in worlds_of.items() if world == scenario.world)
+
+
+def _suggest(name: str, worlds_of: Mapping[str, str], what: str, scenario: Scenario | None) -> str:
+    """A did-you-mean among what the scenario's world offers, else what it offers, else what
+    each world offers.
+
+    Args:
+        name: what the script wrote.
+        worlds_of: every valid name -> the world that has it.
+        what: what the names are, plural (``disturbances``).
+        scenario: the script's scenario (None when it could not be read).
+    """
+    offered = _offered(scenario, worlds_of)
+    if offered:
+        close = did_you_mean(name, offered)
+        return close if close.startswith("did you mean") else f"{what} in this world: {', '.join(offered)}"
+    by_world: dict[str, list[str]] = {}
+    for valid, world in worlds_of.items():
+        by_world.setdefault(world, []).append(valid)
+    everywhere = "; ".join(f"{world}: {', '.join(names)}" for world, names in by_world.items())
+    here = f"the {scenario.world} world has" if scenario is not None and scenario.world else "without a world there are"
+    return f"{here} no {what}; the simulated worlds have {everywhere}"
+
+
+def _this_world(scenario: Scenario) -> str:
+    """``this scenario's world is 'office'``, or that it names none, for messages."""
+    return f"this scenario's world is '{scenario.world}'" if scenario.world else "this scenario names no world"
+
+
 def _read_disturb(
     r: Reader, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
 ) -> DisturbEvent | None:
     name = r.name(value, "disturb")
-    if name is not None and name not in DISTURB_KINDS:
-        r.error(value, f"unknown disturbance '{name}'", did_you_mean(name, DISTURB_KINDS))
-        name = None
-    if name is not None and scenario is not None:
-        obj, world = DISTURB_OBJECTS[name]
-        if scenario.world in {w for _, w in DISTURB_OBJECTS.values()} and scenario.world != world:
+    worlds_of = {kind: world for kind, (_, world) in DISTURB_OBJECTS.items()}
+    if name is not None and name not in _offered(scenario, worlds_of):
+        hint = _suggest(name, worlds_of, "disturbances", scenario)
+        if name in DISTURB_OBJECTS and scenario is not None:
+            obj, world = DISTURB_OBJECTS[name]
             r.error(
                 value,
-                f"disturbance '{name}' acts on the {world} world's {obj}; this scenario's world is '{scenario.world}'",
-                "disturbances of this world: "
-                + ", ".join(k for k, (_, w) in DISTURB_OBJECTS.items() if w == scenario.world),
+                f"disturbance '{name}' acts on the {world} world's {obj}; {_this_world(scenario)}",
+                hint,
             )
-            name = None
+        else:
+            r.error(value, f"unknown disturbance '{name}'", hint)
+        name = None
     hold_s: float | None = DISTURB_HOLD_S
     if "hold_s" in entries:
         hold_s = r.number(entries["hold_s"].value, "hold_s", low=0.0, low_open=True)
@@ -257,16 +292,12 @@ def _read_take(
     r: Reader, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
 ) -> TakeEvent | None:
     obj = r.name(value, "take")
-    if obj is not None and obj not in TAKE_OBJECTS:
-        r.error(value, f"the robot hands over no '{obj}'", did_you_mean(obj, tuple(TAKE_OBJECTS)))
-        obj = None
-    if obj is not None and scenario is not None and scenario.world != TAKE_OBJECTS[obj]:
-        r.error(
-            value,
-            f"'{obj}' is in the {TAKE_OBJECTS[obj]} world; this scenario's world is '{scenario.world}'",
-            "objects handed over in this world: "
-            + (", ".join(o for o, w in TAKE_OBJECTS.items() if w == scenario.world) or "none"),
-        )
+    if obj is not None and obj not in _offered(scenario, TAKE_OBJECTS):
+        hint = _suggest(obj, TAKE_OBJECTS, "objects to take", scenario)
+        if obj in TAKE_OBJECTS and scenario is not None:
+            r.error(value, f"'{obj}' is in the {TAKE_OBJECTS[obj]} world; {_this_world(scenario)}", hint)
+        else:
+            r.error(value, f"the robot hands over no '{obj}'", hint)
         obj = None
     within_s: float | None = TAKE_WITHIN_S
     if "within_s" in entries:
@@ -284,6 +315,25 @@ def _names(r: Reader, node: Node, what: str, kind: str, names: tuple[str, ...] |
     return tuple(n for n in found if n is not None)
 
 
+def _read_result(r: Reader, entry: Entry) -> ExpectedResult | None:
+    """One skill's expected result: a word (its last run) or a list of words (every run, in order)."""
+    what = f"result of '{entry.key}'"
+    if not isinstance(entry.value, SequenceNode):
+        result = r.choice(entry.value, what, EXPECT_RESULTS)
+        return None if result is None else SkillResult(result)
+    words = [r.choice(item, what, EXPECT_RESULTS) for item in entry.value.value]
+    if not words:
+        r.error(
+            entry.value,
+            f"no results listed for '{entry.key}'",
+            "list its runs' results in order, e.g. [interrupted, success]",
+        )
+        return None
+    if any(word is None for word in words):
+        return None
+    return tuple(SkillResult(word) for word in words if word is not None)
+
+
 def _read_expect(r: Reader, node: Node, scenario: Scenario | None) -> Expectation | None:
     entries = r.mapping(node, "expect")
     if entries is None:
@@ -294,7 +344,7 @@ def _read_expect(r: Reader, node: Node, scenario: Scenario | None) -> Expectatio
     started: tuple[str, ...] | None = None
     if "skills" in entries:
         started = _names(r, entries["skills"].value, "expect.skills", "skill", skills)
-    results: dict[str, SkillResult] | None = None
+    results: dict[str, ExpectedResult] | None = None
     if "results" in entries:
         fields = r.mapping(entries["results"].value, "expect.results")
         if fields is not None:
@@ -307,9 +357,9 @@ def _read_expect(r: Reader, node: Node, scenario: Scenario | None) -> Expectatio
                         did_you_mean(entry.key, skills),
                     )
                     continue
-                result = r.choice(entry.value, f"result of '{entry.key}'", EXPECT_RESULTS)
-                if result is not None:
-                    results[entry.key] = SkillResult(result)
+                expected = _read_result(r, entry)
+                if expected is not None:
+                    results[entry.key] = expected
     final: dict[str, str] | None = None
     if "final" in entries and scenario is not None:
         domains = Domains(dict(scenario.hands), dict(scenario.state))

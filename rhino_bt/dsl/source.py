@@ -13,6 +13,7 @@ nesting deeper than :data:`MAX_DEPTH`, more than one document.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -137,6 +138,135 @@ def _tabs(text: str, file: str) -> list[Diagnostic]:
     return found
 
 
+def _indent(line: str) -> int:
+    return len(line) - len(line.lstrip(" "))
+
+
+def _content_lines(lines: list[str], before: int) -> list[int]:
+    """Indices of the lines above ``before`` that hold more than a comment, nearest first."""
+    indices = range(min(before, len(lines)) - 1, -1, -1)
+    return [i for i in indices if lines[i].strip() and not lines[i].lstrip().startswith("#")]
+
+
+def _open_columns(lines: list[str], before: int) -> list[tuple[int, int]]:
+    """(indentation, 1-based line) of the keys and items still open above line ``before``:
+    the nearest line, then each line above it that is indented less, up to the top level."""
+    found: list[tuple[int, int]] = []
+    for i in _content_lines(lines, before):
+        indent = _indent(lines[i])
+        if not found or indent < found[-1][0]:
+            found.append((indent, i + 1))
+    return found
+
+
+def _spaces(n: int) -> str:
+    return f"{n} space" + ("" if n == 1 else "s")
+
+
+def _misindented(lines: list[str], line: int) -> str:
+    """The hint for a line (0-based) whose indentation lines up with no key or item above it."""
+    here = _indent(lines[line]) if line < len(lines) else 0
+    columns = _open_columns(lines, line)
+    if columns and here > columns[0][0]:
+        indent, number = columns[0]
+        return (
+            f"indentation: line {line + 1} ({_spaces(here)}) is deeper than line {number} ({_spaces(indent)}), "
+            f"which has its value already: indent line {line + 1} like line {number}, or check whether "
+            f"line {number} is indented too little"
+        )
+    above = ", ".join(f"{_spaces(indent)} on line {number}" for indent, number in columns)
+    return (
+        f"indentation: line {line + 1} is indented {_spaces(here)}, which lines up with no key above it "
+        f"({above}): indent it like the keys it belongs with"
+    )
+
+
+def _continued(lines: list[str], line: int) -> str:
+    """The hint for a ``key: value`` line (0-based) read as the rest of the value above it."""
+    keyed = next((i for i in _content_lines(lines, line) if re.match(r"\s*(- )?[^\s#][^:]*:(\s|$)", lines[i])), None)
+    if keyed is None:
+        return f"indentation: line {line + 1} is indented deeper than the line above it"
+    key = lines[keyed].strip().removeprefix("- ").split(":", 1)[0]
+    return (
+        f"indentation: line {line + 1} ({_spaces(_indent(lines[line]))}) is deeper than '{key}' on line "
+        f"{keyed + 1} ({_spaces(_indent(lines[keyed]))}), so it is read as more of the value of '{key}': "
+        f"indent line {line + 1} like its sibling keys, or check the indentation of line {keyed + 1}"
+    )
+
+
+_BRACKETS = {"flow sequence": ("[", "]"), "flow mapping": ("{", "}")}
+
+
+def syntax_hint(text: str, exc: yaml.MarkedYAMLError) -> str:
+    """The likely cause of a YAML syntax error and the line where it probably is.
+
+    Reads PyYAML's and libyaml's messages (they word them differently) and the text around
+    the error: indentation that lines up with nothing, a ``key: value`` read as the rest of
+    the value above, a missing ``:`` or space after it, an unclosed bracket or quote, a
+    character that needs quotes.
+
+    Args:
+        text: the file's text.
+        exc: the parser's error (its problem and context marks are 0-based).
+
+    Returns:
+        The hint (the parser's own context when no cause is recognised; "" when it has none).
+    """
+    lines = text.split("\n")
+    problem = exc.problem or ""
+    context = exc.context or ""
+    mark, start = exc.problem_mark, exc.context_mark
+    line, col = (mark.line, mark.column) if mark is not None else (0, 0)
+    here = lines[line] if line < len(lines) else ""
+    char = here[col : col + 1]
+    opened = f"line {start.line + 1}, column {start.column + 1}" if start is not None else "above"
+    if "mapping values are not allowed" in problem:
+        first = here.find(": ")
+        if 0 <= first < col:
+            return f"a second ': ' on line {line + 1}: put the value in quotes when it holds ': '"
+        return _continued(lines, line)
+    if "could not find expected ':'" in problem and start is not None:
+        written = lines[start.line].strip() if start.line < len(lines) else ""
+        glued = re.match(r"([^\s:]+):(\S)", written)
+        if glued:
+            key = glued.group(1)
+            return f"a missing space on line {start.line + 1}: write '{key}: {written[len(key) + 1 :]}'"
+        key, _, value = written.partition(" ")
+        shown = f"{key}: {value.strip()}" if value.strip() else f"{key}:"
+        return f"a missing ':' on line {start.line + 1}: write '{shown}'"
+    for kind, (left, right) in _BRACKETS.items():
+        if kind in context:
+            if "end of stream" in problem:
+                return f"the '{left}' at {opened} is never closed: add '{right}'"
+            if char in "]}" and char and char != right:
+                return f"the '{left}' at {opened} is closed by '{char}' on line {line + 1}: write '{right}'"
+            return (
+                f"the '{left}' at {opened} is not closed before line {line + 1}: add '{right}', "
+                "or a ',' between two items"
+            )
+    if "end of stream" in problem and "quoted scalar" in context:
+        return f"the quote at {opened} is never closed: close it on the same line"
+    if "cannot start any token" in problem and char:
+        return f"'{char}' cannot start a value: put the value in quotes"
+    if ("expected '-' indicator" in problem or "block collection" in context) and start is not None:
+        return (
+            f"line {line + 1} is in the list that starts at line {start.line + 1} but is no item: start it "
+            "with '- ', or indent it less to end the list"
+        )
+    if "expected key" in problem or "expected <block end>" in problem:
+        if char in ("}", "]"):
+            return f"a '{char}' on line {line + 1} that no bracket opened: remove it or check the brackets"
+        if start is not None and char == "-" and col == start.column:
+            return (
+                f"a list item among the keys of the map at line {start.line + 1}: put a list under its own "
+                "key ('key:', then its items indented below it)"
+            )
+        return _misindented(lines, line)
+    if context and start is not None and start is not mark:
+        return f"{context} at line {start.line + 1}"
+    return context
+
+
 def compose_text(text: str, file: str) -> tuple[Node | None, list[Diagnostic]]:
     """Compose YAML text into a node tree.
 
@@ -201,12 +331,7 @@ def compose_text(text: str, file: str) -> tuple[Node | None, list[Diagnostic]]:
                     "a scenario never needs this much nesting",
                 )
             ]
-        hint = ""
-        if exc.context and exc.problem:
-            hint = exc.context
-            if exc.context_mark is not None and exc.context_mark is not mark:
-                hint += f" at line {exc.context_mark.line + 1}"
-        return None, [Diagnostic(yaml_mark(file, mark), f"invalid YAML: {problem}", hint)]
+        return None, [Diagnostic(yaml_mark(file, mark), f"invalid YAML: {problem}", syntax_hint(text, exc))]
     except yaml.YAMLError as exc:  # pragma: no cover - every PyYAML error above is marked
         return None, [Diagnostic(Mark(file, 1, 1), f"invalid YAML: {exc}")]
     except RecursionError:  # pragma: no cover - MAX_DEPTH stops nesting long before

@@ -12,7 +12,9 @@ through the tree's own blackboard namespace (key ``planner``). It holds
 - the *occupancy*: what the hands hold and the world-state values, changed only by a
   successful end (``end`` and ``effects``) or a successful reverse (restoring the start);
 - the acceptance bookkeeping of rule 1 (cooldown, the candidate run already decided);
-- the record of every run and every refusal, which the run summary reports.
+- the record of every run and of every accepted intention not served as asked (refused for
+  lack of a path, dropped or a cancel ignored under ``on_interrupt: none``), which the run
+  summary reports.
 
 Acceptance (rules 1-5) is :meth:`PlannerState.consider`, called once per task tick by the
 ``AcceptIntention`` node; the skill nodes call :meth:`start_run` and :meth:`end_run`. The
@@ -129,18 +131,45 @@ class SkillRun:
         }
 
 
+class Unserved(str, Enum):
+    """Why an accepted intention is not served as asked."""
+
+    REFUSED = "refused"
+    """Rule 7: no case of it matches, or no path on the occupancy graph leads to its skill."""
+    DROPPED = "dropped"
+    """Rule 6, ``on_interrupt: none``: the running skill finishes and the intention is dropped."""
+    IGNORED = "ignored"
+    """Rule 4 under ``on_interrupt: none``: a cancel does not stop the running skill, which
+    finishes (the rest of its plan is dropped, then the robot idles)."""
+
+
 @dataclass(frozen=True)
 class Refusal:
-    """An accepted intention that could not be served (rule 7)."""
+    """An accepted intention that is not served as asked: refused, dropped or an ignored cancel.
+
+    Args:
+        intention: the intention's name.
+        tick: the tick it was accepted on.
+        t: that tick's time.
+        reason: why, in words.
+        kind: refused (rule 7), dropped or ignored (``on_interrupt: none``).
+    """
 
     intention: str
     tick: int
     t: float
     reason: str
+    kind: Unserved = Unserved.REFUSED
 
     def as_dict(self) -> dict[str, object]:
         """The refusal for the summary and the JSON log."""
-        return {"intention": self.intention, "tick": self.tick, "t": round(self.t, 6), "reason": self.reason}
+        return {
+            "intention": self.intention,
+            "tick": self.tick,
+            "t": round(self.t, 6),
+            "kind": self.kind.value,
+            "reason": self.reason,
+        }
 
 
 @dataclass
@@ -248,12 +277,17 @@ class PlannerState:
         intention = self.scenario.intentions[name]
         if idle or intention.is_cancel:
             self.accepted = name
+            running = self._uninterruptible()
+            if intention.is_cancel and running is not None:
+                reason = f"'{running}' has on_interrupt: none: it finishes, then the robot idles"
+                self.refusals.append(Refusal(name, self.tick, self.t, reason, Unserved.IGNORED))
             self._switch_to(None)
             return
         after = self._state_after_interruption()
         if after is None:  # on_interrupt: none drops the new intention
             self.accepted = name
-            self.refusals.append(Refusal(name, self.tick, self.t, "dropped: the running skill finishes"))
+            reason = f"'{self._uninterruptible()}' has on_interrupt: none: it finishes"
+            self.refusals.append(Refusal(name, self.tick, self.t, reason, Unserved.DROPPED))
             return
         request = self.choose_case(name, after)
         if request is None or request.skill is None:
@@ -269,18 +303,24 @@ class PlannerState:
     def _refuse(self, name: str, reason: str) -> None:
         self.refusals.append(Refusal(name, self.tick, self.t, reason))
 
+    def _uninterruptible(self) -> str | None:
+        """The running manipulation that nothing interrupts (``on_interrupt: none``), or None."""
+        if self.unwind is not None or not self.manipulation_running or self.active is None:
+            return None
+        skill = self.skill(self.active.skill)
+        return skill.name if skill.on_interrupt is OnInterrupt.NONE else None
+
     def _state_after_interruption(self) -> State | None:
         """The state the new plan will start from (rule 5); None when J is to be dropped."""
         if self.unwind is not None:
             if self.unwind.mode is UnwindMode.FINISH and self.active is not None:
                 return apply_transition(self.scenario, self.occupancy, self.skill(self.active.skill).transition)
             return self.occupancy
+        if self._uninterruptible() is not None:
+            return None
         if not self.manipulation_running or self.active is None:
             return self.occupancy
-        mode = self.skill(self.active.skill).on_interrupt
-        if mode is OnInterrupt.NONE:
-            return None
-        if mode is OnInterrupt.FINISH:
+        if self.skill(self.active.skill).on_interrupt is OnInterrupt.FINISH:
             return apply_transition(self.scenario, self.occupancy, self.skill(self.active.skill).transition)
         return self.occupancy
 

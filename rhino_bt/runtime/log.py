@@ -7,7 +7,10 @@ Fields of every line:
   runs of the same script; see :data:`WALL_CLOCK_FIELDS`).
 - ``candidate``, ``count``: the debouncer's candidate and its consecutive count.
 - ``accepted``: the intention accepted on this tick, or null.
-- ``refused``: the intention refused (or dropped) on this tick, or null; the summary has why.
+- ``refused``: the intention refused on this tick for lack of a path (or of a matching case),
+  or null; ``dropped``: the intention dropped on this tick, or the cancel ignored, because the
+  running skill has ``on_interrupt: none``, or null. The summary's ``refusals`` entry of that
+  tick has its ``kind`` (refused, dropped, ignored) and why.
 - ``request``: the current request (the last accepted intention), or null.
 - ``skill``, ``skill_status``: the running skill and its status (``RUNNING`` ...), or null.
 - ``progress``, ``phase``: the running skill's policy's last progress (null when it cannot

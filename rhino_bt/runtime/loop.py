@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -38,7 +38,7 @@ from rhino_bt.backends.base import Backend, Command, Observation
 from rhino_bt.intent.debouncer import Debouncer, IntentReading
 from rhino_bt.intent.source import IntentionSource
 from rhino_bt.nodes.blackboard import TickClock
-from rhino_bt.nodes.planner import PlannerState
+from rhino_bt.nodes.planner import PlannerState, Refusal, Unserved
 from rhino_bt.nodes.safety import HUMAN_POINT_NAMES, SafetyReport
 from rhino_bt.runtime.clock import Clock
 from rhino_bt.runtime.command_filter import CommandFilter, FilterAction
@@ -50,6 +50,11 @@ log = logging.getLogger(__name__)
 
 MAX_CONSECUTIVE_OVERRUNS = 3
 """Overruns in a row after which the loop holds the robot (the default of ``max_overruns``)."""
+
+
+def _unserved(refusals: Sequence[Refusal], tick: int, kinds: tuple[Unserved, ...]) -> str | None:
+    """The intention of the last refusal of one of ``kinds`` decided on ``tick``, or None."""
+    return next((r.intention for r in reversed(refusals) if r.tick == tick and r.kind in kinds), None)
 
 
 class Tickable(Protocol):
@@ -235,7 +240,8 @@ class TickLoop:
             "candidate": candidate,
             "count": count,
             "accepted": planner.accepted if planner.tick == k else None,
-            "refused": next((r.intention for r in reversed(planner.refusals) if r.tick == k), None),
+            "refused": _unserved(planner.refusals, k, (Unserved.REFUSED,)),
+            "dropped": _unserved(planner.refusals, k, (Unserved.DROPPED, Unserved.IGNORED)),
             "request": planner.request.intention if planner.request else None,
             "skill": active.skill if active else None,
             "skill_status": "RUNNING" if active else None,

@@ -110,6 +110,7 @@ class SimOptions:
     realtime: bool = False
     viewer: bool = False
     policies: str = "experts"
+    perturb: int = 0
 
 
 def _overlay_of(record: dict[str, object]) -> Overlay:
@@ -155,12 +156,25 @@ def run_sim(
 
     Returns:
         The run's summary.
+
+    Raises:
+        SimUnsupported: before anything is built, when the simulation lacks the scenario's world,
+            a gesture for an intention of the script or an expert for a motion skill
+            (:func:`rhino_bt.sim.support.missing_for`).
     """
     import rhino_bt.sim  # noqa: F401  (first: it selects headless OpenGL before MuJoCo is imported)
+    from rhino_bt.sim.support import require_sim
+
+    require_sim(
+        script.scenario, "tick --sim", source=script.source, timeline=script.timeline,
+        experts=(options or SimOptions()).policies == "experts",
+        instead="--dry in place of --sim runs it with timed stand-ins, no physics",
+    )
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
     from rhino_bt.robots.kinematics import H1Kinematics
     from rhino_bt.sim.human import HeadCameraHuman, LeaderHuman, Person
     from rhino_bt.sim.perception import SCENARIO_OBJECTS
+    from rhino_bt.sim.perturb import Perturbation
     from rhino_bt.sim.standin import SimStandInPolicies
     from rhino_bt.sim.video import VideoRecorder
     from rhino_bt.sim.world import build_world
@@ -168,9 +182,10 @@ def run_sim(
     opts = options or SimOptions()
     scenario = script.scenario
     profile = PROFILES[scenario.robot]
-    person = Person.sample(script.people.seed if opts.person is None else opts.person)
-    world = build_world(scenario.world, seed=opts.layout, ood=opts.ood, person=person)
-    world.set_robot_q(profile.idle_pose(initial_state(scenario).as_dict()))
+    perturbation = Perturbation(opts.perturb)
+    person = perturbation.person(Person.sample(script.people.seed if opts.person is None else opts.person))
+    world = build_world(scenario.world, seed=opts.layout, ood=opts.ood, person=person, perturbation=perturbation)
+    world.start_robot(profile.idle_pose(initial_state(scenario).as_dict()))
     kinematics = H1Kinematics()
     pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
     wrist = world.model.site("right_kp_wrist").id
@@ -183,7 +198,7 @@ def run_sim(
         world.model,
         world.data,
         person,
-        script,
+        perturbation.timeline(script.timeline, person.seed),
         scenario.id,
         robot_point_fn=lambda: world.data.site_xpos[wrist].copy(),
         base_pos=tuple(pelvis),

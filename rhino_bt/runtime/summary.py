@@ -1,8 +1,10 @@
 """The end-of-run summary and the ``--check`` of a script's ``expect`` block.
 
-The summary says what happened: each skill run with its start, end and result; the refused
-intentions; the final occupancy and world state; the tick-time percentiles and the overruns;
-the commands the filter rejected and every fault, one line each.
+The summary says what happened: each skill run with its start, end and result; the accepted
+intentions not served as asked, each under its kind (refused for lack of a path, dropped by a
+running ``on_interrupt: none`` skill, or a cancel that skill ignored); the final occupancy and
+world state; the tick-time percentiles and the overruns; the commands the filter rejected and
+every fault, one line each.
 """
 
 from __future__ import annotations
@@ -12,8 +14,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rhino_bt.nodes.planner import Refusal, SkillRun
-from rhino_bt.scenario import Expectation
+from rhino_bt.nodes.planner import Refusal, SkillRun, Unserved
+from rhino_bt.scenario import Expectation, SkillResult
+
+_UNSERVED_HEADINGS = {
+    Unserved.REFUSED: "refused (no path; expect.refused lists these)",
+    Unserved.DROPPED: "dropped (the running skill has on_interrupt: none)",
+    Unserved.IGNORED: "cancel ignored (the running skill has on_interrupt: none)",
+}
+"""The summary's heading of each kind of unserved intention, in printed order."""
 
 
 @dataclass
@@ -25,7 +34,8 @@ class RunSummary:
         ticks: how many ticks ran.
         duration_s: the run's length on its clock.
         runs: every skill run, idle and return-to-start included.
-        refusals: every refused (or dropped) intention.
+        refusals: every accepted intention not served as asked: refused, dropped or an ignored
+            cancel (:class:`~rhino_bt.nodes.planner.Unserved`).
         final: the final value of every hand and state variable.
         tick_ms: each tick's work time (wall clock), for the percentiles.
         overruns: ticks that missed their deadline.
@@ -52,18 +62,24 @@ class RunSummary:
         return [run.skill for run in self.runs if run.role.counts_as_skill]
 
     @property
-    def last_results(self) -> dict[str, str]:
-        """Each skill's result of its last (ended) run."""
-        results: dict[str, str] = {}
+    def results(self) -> dict[str, list[str]]:
+        """Each skill's results of its ended runs, in the order they ran (runs still going are left out)."""
+        results: dict[str, list[str]] = {}
         for run in self.runs:
             if run.role.counts_as_skill and run.result is not None:
-                results[run.skill] = run.result.value
+                results.setdefault(run.skill, []).append(run.result.value)
         return results
 
     @property
+    def last_results(self) -> dict[str, str]:
+        """Each skill's result of its last ended run."""
+        return {skill: results[-1] for skill, results in self.results.items()}
+
+    @property
     def refused(self) -> list[str]:
-        """The refused intentions, in order."""
-        return [r.intention for r in self.refusals if not r.reason.startswith("dropped")]
+        """The intentions refused for lack of a path (rule 7), in order: drops and ignored
+        cancels are not refusals."""
+        return [r.intention for r in self.refusals if r.kind is Unserved.REFUSED]
 
     def percentile_ms(self, q: float) -> float:
         """The q-th percentile of the tick work time (0 when nothing ran)."""
@@ -79,10 +95,16 @@ class RunSummary:
         if expect.skills is not None and list(expect.skills) != self.skills_started:
             problems.append(f"skills: expected {list(expect.skills)}, got {self.skills_started}")
         if expect.results is not None:
-            got = self.last_results
-            for skill, result in expect.results.items():
-                if got.get(skill) != result.value:
-                    problems.append(f"result of {skill}: expected {result.value}, got {got.get(skill)}")
+            got = self.results
+            for skill, expected in expect.results.items():
+                runs = got.get(skill, [])
+                if isinstance(expected, SkillResult):
+                    last = runs[-1] if runs else None
+                    if last != expected.value:
+                        problems.append(f"result of {skill} (its last run): expected {expected.value}, got {last}")
+                elif [r.value for r in expected] != runs:
+                    wanted = [r.value for r in expected]
+                    problems.append(f"results of {skill} (every run): expected {wanted}, got {runs}")
         if expect.final is not None:
             for name, value in expect.final.items():
                 if self.final.get(name) != value:
@@ -121,9 +143,11 @@ class RunSummary:
             end = "-" if run.end_t is None else f"{run.end_t:8.2f}"
             result = "running" if run.result is None else run.result.value
             lines.append(f"  {run.skill:<24} {run.role.value:<16} {run.start_t:8.2f} {end:>8}  {result}")
-        if self.refusals:
-            lines.append("  refused:")
-            lines.extend(f"    {r.t:8.2f}  {r.intention}: {r.reason}" for r in self.refusals)
+        for kind, heading in _UNSERVED_HEADINGS.items():
+            shown = [r for r in self.refusals if r.kind is kind]
+            if shown:
+                lines.append(f"  {heading}:")
+                lines.extend(f"    {r.t:8.2f}  {r.intention}: {r.reason}" for r in shown)
         lines.append("  final: " + ", ".join(f"{k}={v}" for k, v in self.final.items()))
         lines.append(
             f"  tick time: p50 {self.percentile_ms(50):.3f} ms, p99 {self.percentile_ms(99):.3f} ms, "

@@ -60,7 +60,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from rhino_bt.scenario import HandNearEvent, Scenario, TimelineEvent
-from rhino_bt.sim.evaluate import manipulation_skills, progress_bar, scenario_path
+from rhino_bt.sim.evaluate import manipulation_skills, progress_bar
 
 HOLD_S = 1.0
 """How long the intruding hand stays at full reach (s)."""
@@ -248,6 +248,7 @@ def run_safety_episode(
     person_seed: int,
     intrusion: Intrusion | None = None,
     trace: _Trace | None = None,
+    perturb: int = 0,
 ) -> SafetyEpisode:
     """One episode of ``skill_name`` under the guard (module docstring).
 
@@ -258,6 +259,7 @@ def run_safety_episode(
         person_seed: the person's seed.
         intrusion: the hand that crosses the arm's path, or None (the baseline).
         trace: filled with the wrist positions per tick (for :func:`plan_intrusion`), or None.
+        perturb: the perturbation seed (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Returns:
         The episode's measurements.
@@ -274,13 +276,15 @@ def run_safety_episode(
     from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, prepare_start, skill_human
     from rhino_bt.sim.human import HeadCameraHuman, LeaderHuman, Person
     from rhino_bt.sim.perception import HAND_POINTS, SCENARIO_OBJECTS
+    from rhino_bt.sim.perturb import Perturbation
     from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
     from rhino_bt.sim.world import build_world
 
     profile = PROFILES[scenario.robot]
     skill = scenario.skills[skill_name]
-    person = Person.sample(person_seed)
-    world = build_world(scenario.world, seed=layout_seed, person=person)
+    perturbation = Perturbation(perturb)
+    person = perturbation.person(Person.sample(person_seed))
+    world = build_world(scenario.world, seed=layout_seed, person=person, perturbation=perturbation)
     kinematics = H1Kinematics()
     pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
     human = LeaderHuman(world.model, world.data, person, [], scenario.id, base_pos=tuple(pelvis))
@@ -374,9 +378,7 @@ def run_safety_episode(
         backend.write(command)
     run = tree.planner.runs[-1] if tree.planner.runs else None
     result = run.result if run is not None else None
-    periodic = skill.success.threshold >= 1.0
-    ended_ok = result is SkillResult.SUCCESS or (periodic and result is SkillResult.TIMEOUT)
-    ok = ended_ok and bool(SUCCESS_CHECKS[skill_name](world, start))
+    ok = result is SkillResult.SUCCESS and bool(SUCCESS_CHECKS[skill_name](world, start))
     return SafetyEpisode(
         skill_name,
         layout_seed,
@@ -523,6 +525,7 @@ def evaluate_safety(
     skills: Sequence[str] | None = None,
     progress: Callable[[int, int, str], None] | None = None,
     on_pair: Callable[[SafetyEpisode, SafetyEpisode], None] | None = None,
+    perturb: int = 0,
 ) -> list[tuple[SafetyEpisode, SafetyEpisode]]:
     """Run ``episodes`` (baseline, intrusion) pairs, the skills taken in turn.
 
@@ -533,6 +536,7 @@ def evaluate_safety(
         skills: the skills (default: every manipulation skill).
         progress: called (done, total, label) after each pair.
         on_pair: called with each pair as soon as it is done (e.g. to save it).
+        perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Returns:
         The (baseline, intrusion) pairs, in episode order.
@@ -543,14 +547,16 @@ def evaluate_safety(
         name = names[i % len(names)]
         rng = np.random.default_rng([seed, i])
         trace = _Trace()
-        baseline = run_safety_episode(scenario, name, layout_seed=i, person_seed=i, trace=trace)
+        baseline = run_safety_episode(scenario, name, layout_seed=i, person_seed=i, trace=trace, perturb=perturb)
         sides = arm_sides(scenario.skills[name].arm.value)
         side = sides[int(rng.integers(len(sides)))]
         intrusion = plan_intrusion(trace, side, rng) if baseline.prepared else None
         if intrusion is None:
             run = SafetyEpisode(name, i, i, True, prepared=baseline.prepared)
         else:
-            run = run_safety_episode(scenario, name, layout_seed=i, person_seed=i, intrusion=intrusion)
+            run = run_safety_episode(
+                scenario, name, layout_seed=i, person_seed=i, intrusion=intrusion, perturb=perturb
+            )
         out.append((baseline, run))
         if on_pair is not None:
             on_pair(baseline, run)
@@ -695,6 +701,7 @@ def eval_safety_command(
     plot_path: str | Path | None = None,
     out: TextIO | None = None,
     err: TextIO | None = None,
+    perturb: int = 0,
 ) -> int:
     """``rhino-bt eval safety``: run, print the table, save the JSON (and the histogram); returns 0.
 
@@ -707,13 +714,19 @@ def eval_safety_command(
         plot_path: where to draw the latency histogram (PNG), or None.
         out: where the table goes (stdout).
         err: where the progress bar goes (stderr).
+        perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
+
+    Raises:
+        RhinoError: when ``scenario_name`` names no scenario (:func:`rhino_bt.sim.support.resolve_scenario`).
+        SimUnsupported: when the simulation lacks the scenario's world, or an expert or a success
+            check of one of its manipulation skills.
     """
-    from rhino_bt.dsl import load_scenario
+    from rhino_bt.sim.support import require_sim, resolve_scenario
 
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
-    path = scenario_path(scenario_name)
-    scenario = load_scenario(str(path))
+    scenario = resolve_scenario(scenario_name)
+    require_sim(scenario, "eval safety", episodes=manipulation_skills(scenario))
     target = Path(json_path) if json_path is not None else default_json_path(scenario.id)
     target.parent.mkdir(parents=True, exist_ok=True)
     stream = target.with_suffix(".pairs.jsonl")
@@ -724,10 +737,14 @@ def eval_safety_command(
             lines.flush()
 
         pairs = evaluate_safety(
-            scenario, episodes, seed=seed, progress=lambda d, t, label: progress_bar(d, t, label, err), on_pair=save
+            scenario, episodes, seed=seed, progress=lambda d, t, label: progress_bar(d, t, label, err),
+            on_pair=save,
+            perturb=perturb,
         )
     rows = summary_rows(pairs)
     title = f"{scenario.id}: {episodes} episodes, threshold {scenario.safety.threshold_m} m (latencies in ticks)"
+    if perturb:
+        title += f", perturbation seed {perturb}"
     print(format_safety_table(rows, title), file=out)
     intr = [b for _, b in pairs]
     holds = [r.hold_latency for r in intr if r.hold_latency is not None]
@@ -739,6 +756,7 @@ def eval_safety_command(
         "scenario": scenario.id,
         "episodes": episodes,
         "seed": seed,
+        "perturb": perturb,
         "threshold_m": scenario.safety.threshold_m,
         "acceptance": verdict,
         "skills": [r.as_dict() for r in rows],

@@ -49,10 +49,10 @@ class EpisodeOutcome(Protocol):
 
 
 class EpisodeFn(Protocol):
-    """``run_episode(scenario, skill_name, *, layout_seed, person_seed, ood, max_s=None)``."""
+    """``run_episode(scenario, skill_name, *, layout_seed, person_seed, ood, perturb)``."""
 
     def __call__(
-        self, scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool
+        self, scenario: Scenario, skill_name: str, *, layout_seed: int, person_seed: int, ood: bool, perturb: int
     ) -> EpisodeOutcome: ...
 
 
@@ -104,6 +104,7 @@ def evaluate(
     ood: bool = False,
     skills: Sequence[str] | None = None,
     progress: Callable[[int, int, str], None] | None = None,
+    perturb: int = 0,
 ) -> list[SkillRow]:
     """Run every (skill, layout, person) episode and sum up per skill.
 
@@ -115,6 +116,7 @@ def evaluate(
         ood: out-of-distribution scenes.
         skills: the skills to run (default: every manipulation skill).
         progress: called (done, total, label) after each episode.
+        perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Returns:
         One row per skill, in order.
@@ -128,7 +130,7 @@ def evaluate(
         ok = 0
         for layout in range(layouts):
             for person in range(people):
-                result = episode(scenario, name, layout_seed=layout, person_seed=person, ood=ood)
+                result = episode(scenario, name, layout_seed=layout, person_seed=person, ood=ood, perturb=perturb)
                 if result.success:
                     ok += 1
                     times.append(float(result.time_s))
@@ -156,9 +158,9 @@ def format_table(rows: Sequence[SkillRow], title: str = "") -> str:
     return "\n".join(lines)
 
 
-def default_json_path(scenario: str, ood: bool) -> Path:
-    """``runs/eval_experts_<scenario>[_ood].json``."""
-    return Path("runs") / f"eval_experts_{scenario}{'_ood' if ood else ''}.json"
+def default_json_path(scenario: str, ood: bool, perturb: int = 0) -> Path:
+    """``runs/eval_experts_<scenario>[_ood][_pK].json``."""
+    return Path("runs") / f"eval_experts_{scenario}{'_ood' if ood else ''}{f'_p{perturb}' if perturb else ''}.json"
 
 
 def _real_episode() -> EpisodeFn:
@@ -179,6 +181,7 @@ def eval_experts_command(
     out: TextIO | None = None,
     err: TextIO | None = None,
     skills: Sequence[str] | None = None,
+    perturb: int = 0,
 ) -> int:
     """``rhino-bt eval experts``: run, print the table, save the JSON; returns 0.
 
@@ -193,20 +196,26 @@ def eval_experts_command(
         out: where the table goes (stdout).
         err: where the progress bar goes (stderr).
         skills: only these manipulation skills (default: all of the scenario's).
+        perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Raises:
-        RhinoError: when ``skills`` names a skill that is not a manipulation skill of the scenario.
+        RhinoError: when ``skills`` names a skill that is not a manipulation skill of the scenario,
+            or ``scenario_name`` names no scenario (:func:`rhino_bt.sim.support.resolve_scenario`).
+        SimUnsupported: when the simulation lacks the scenario's world, or an expert or a success
+            check of a skill to evaluate.
     """
-    from rhino_bt.dsl import load_scenario
+    from rhino_bt.sim.support import require_sim, resolve_scenario
 
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
-    path = scenario_path(scenario_name)
-    scenario = load_scenario(str(path))
+    scenario = resolve_scenario(scenario_name)
     known = manipulation_skills(scenario)
     for name in skills or ():
         if name not in known:
-            raise RhinoError(f"{path}: --skill {name!r} is not a manipulation skill here; {did_you_mean(name, known)}")
+            raise RhinoError(
+                f"{scenario.source}: --skill {name!r} is not a manipulation skill here; {did_you_mean(name, known)}"
+            )
+    require_sim(scenario, "eval experts", episodes=skills or known)
     fn = episode if episode is not None else _real_episode()
     rows = evaluate(
         scenario,
@@ -216,10 +225,13 @@ def eval_experts_command(
         ood=ood,
         skills=list(skills) if skills else None,
         progress=lambda d, t, label: progress_bar(d, t, label, err),
+        perturb=perturb,
     )
     title = f"{scenario.id}{' (O.O.D.)' if ood else ''}: {layouts} layouts x {people} people"
+    if perturb:
+        title += f", perturbation seed {perturb}"
     print(format_table(rows, title), file=out)
-    target = Path(json_path) if json_path is not None else default_json_path(scenario.id, ood)
+    target = Path(json_path) if json_path is not None else default_json_path(scenario.id, ood, perturb)
     if json_path is None and skills:  # a partial table never overwrites the full one
         target = target.with_name(f"{target.stem}_{'_'.join(skills)}.json")
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -228,6 +240,7 @@ def eval_experts_command(
         "ood": ood,
         "layouts": layouts,
         "people": people,
+        "perturb": perturb,
         "skills": [r.as_dict() for r in rows],
     }
     target.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")

@@ -30,8 +30,10 @@ held, and ``release(name)`` hands it back to the physics. A handing gesture (``h
 ``handing_cap``, ``handing_file``) attaches its object at the gesture's start when the object
 is *with the human*: already held, or within the gesture hand's reach; otherwise the hand is
 mimed empty. After such a gesture the human keeps offering the object, arm out, until it is
-released (the robot took it) or ``offer_timeout_s`` passed; meanwhile it is in ``offering``, and
-only an object in ``offering`` passes to a robot hand that closes on it (:mod:`rhino_bt.sim.grasp`).
+released (the robot took it) or ``offer_timeout_s`` passed since the gesture's end, or since a
+robot palm last came within :data:`OFFER_NOTICE_M` of it (a person does not withdraw a plate
+from a hand that is coming for it); meanwhile it is in ``offering``, and only an object in
+``offering`` passes to a robot hand that closes on it (:mod:`rhino_bt.sim.grasp`).
 
 Call order in a world's tick: physics first (``mj_step``), then ``human.step(t)``, which writes
 the poses and runs ``mj_kinematics`` and ``mj_camlight`` so that ``data`` (sites, boxes, the
@@ -410,6 +412,9 @@ EDGE_GRIP_M = 0.04
 """How far in from its edge the fingers hold a wide object (m): the rest of it is held out
 beyond the fingertips, as people hold a plate they hand over."""
 
+OFFER_NOTICE_M = 0.35
+"""A robot palm this close to what the human holds out (m) is coming for it: the offer's timeout
+(``offer_timeout_s``) counts from the last moment one was."""
 TAKING_ACTS = ("take_can", "snatch_sponge")
 """Disturbances in which the human takes the object away (and puts it back)."""
 
@@ -602,6 +607,9 @@ class LeaderHuman:
         self._begun: set[int] = set()
         self._offered: dict[int, str] = {}
         self._released_at: dict[str, float] = {}
+        self._reached_for: dict[str, float] = {}
+        palms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{s}_palm") for s in G.SIDES]
+        self._robot_palms = [i for i in palms if i >= 0]
         self._held: dict[str, _Held] = {}
         self._sensors: dict[tuple[int, tuple[str, ...], str], HumanSensor] = {}
         self._boxes: dict[str, tuple[int, np.ndarray, np.ndarray] | None] = {}
@@ -648,7 +656,8 @@ class LeaderHuman:
         b = span.end - span.early
         obj = self._offered.get(i)
         if obj is not None:
-            until = min(self._released_at.get(obj, math.inf), span.end + self.offer_timeout_s)
+            waited = max(span.end, self._reached_for.get(obj, -math.inf))
+            until = min(self._released_at.get(obj, math.inf), waited + self.offer_timeout_s)
             if until > b:
                 return rise * _smooth((until + span.on_s - t) / span.on_s)
         return rise * _smooth((b - t) / span.on_s)
@@ -779,6 +788,7 @@ class LeaderHuman:
         shown, best = "idle", 0.5
         props = dict.fromkeys(self._props, 0.0)
         offering: set[str] = set()
+        self._note_reaching()
         for i, span in enumerate(self._spans):
             if span.kind != "intention" or t < span.start:
                 continue
@@ -823,6 +833,21 @@ class LeaderHuman:
         if self.update:
             mujoco.mj_kinematics(self.model, self.data)
             mujoco.mj_camlight(self.model, self.data)
+
+    def _note_reaching(self) -> None:
+        # a person holding a plate out keeps holding it while the robot's hand comes for it: the
+        # offer's timeout counts from the last moment a robot palm was near what is offered
+        for name in self._offering:
+            body = self._object_body(name)
+            if body is None:
+                continue
+            where = self.data.xpos[body]
+            if any(float(np.linalg.norm(self.data.site_xpos[s] - where)) <= OFFER_NOTICE_M for s in self._robot_palms):
+                self._reached_for[name] = self._t
+
+    def _object_body(self, name: str) -> int | None:
+        i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        return i if i >= 0 else None
 
     # ---------------------------------------------------------------- disturbances
 

@@ -52,11 +52,14 @@ import numpy as np
 from rhino_bt.robots import h1
 from rhino_bt.robots.h1_model import MIMICS, MODEL_PATH
 from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, Placement, sample_layout
+from rhino_bt.sim.perturb import NO_PERTURBATION, Perturbation
+from rhino_bt.worlds import WORLD_NAMES
 
 TIMESTEP = 0.002
 """Physics step (s); the backend runs about 17 of them per 30 Hz tick."""
-WORLDS = ("dining", "office")
-"""The worlds :func:`build_world` knows."""
+WORLDS = WORLD_NAMES
+"""The worlds :func:`build_world` knows: the registry's (:mod:`rhino_bt.worlds`, which the
+scenario language checks ``world:`` against); a test keeps the builders and it the same."""
 HOLDERS = ("robot_left", "robot_right", "human_left", "human_right")
 """Who can hold an object (``World.held_by`` values)."""
 
@@ -183,6 +186,8 @@ class World:
     grasp: Any = None
     """The grasp constraints (:class:`rhino_bt.sim.grasp.GraspConstraints`), updated every step."""
     offers: dict[str, float] = field(default_factory=dict)
+    perturbation: Perturbation = NO_PERTURBATION
+    """The run's nudges (:mod:`rhino_bt.sim.perturb`): start poses of objects and robot, contacts."""
     _switch_armed: bool = True
     _face_touching: bool = False
     _face_apart_steps: int = 1 << 30
@@ -378,7 +383,7 @@ class World:
         if seed is not None:
             self.seed = seed
         mujoco.mj_resetData(self.model, self.data)
-        self.layout = sample_layout(self.name, self.seed, ood=self.ood)
+        self.layout = self.perturbation.layout(sample_layout(self.name, self.seed, ood=self.ood), self.seed)
         _apply_layout(self)
         self.held_by.clear()
         if self.grasp is not None:
@@ -388,7 +393,18 @@ class World:
         self._face_touching = False
         self._face_apart_steps = 1 << 30
         self.set_lamp(True)
-        self.set_robot_q(h1.idle_pose({}))
+        self.start_robot(h1.idle_pose({}))
+
+    def start_robot(self, q: np.ndarray) -> None:
+        """Put the robot at rest at its start pose ``q``, as its encoders would read it.
+
+        Unlike :meth:`set_robot_q` (a pose an expert or a test wants exactly), the start pose
+        takes the perturbation's joint-reading offsets.
+
+        Args:
+            q: joint positions in profile order.
+        """
+        self.set_robot_q(self.perturbation.robot_q(np.asarray(q, dtype=float), self.seed))
 
 
 # ---------------------------------------------------------------------------- building
@@ -701,7 +717,14 @@ def _on_top(world: World, name: str, base: str, dz: float) -> None:
     world.data.qpos[a + 3 : a + 7] = world.data.qpos[b + 3 : b + 7]
 
 
-def build_world(name: str, *, seed: int = 0, ood: bool = False, person: object | None = None) -> World:
+def build_world(
+    name: str,
+    *,
+    seed: int = 0,
+    ood: bool = False,
+    person: object | None = None,
+    perturbation: Perturbation = NO_PERTURBATION,
+) -> World:
     """Build a world: robot, table, objects at the seed's layout, and optionally a human.
 
     Args:
@@ -709,7 +732,9 @@ def build_world(name: str, *, seed: int = 0, ood: bool = False, person: object |
         seed: the layout's seed.
         ood: the out-of-distribution variant (other colours and clothing, clutter).
         person: the simulated person (given to ``rhino_bt.sim.human.add_human``); None for no
-            human.
+            human. Under a perturbation, pass ``perturbation.person(person)``.
+        perturbation: the run's nudges: object and robot start poses (at every reset), the
+            friction and masses of objects and table (drawn once, here).
 
     Returns:
         The world, reset: robot at its idle pose, objects in place, lamp on, no marks.
@@ -764,7 +789,9 @@ def build_world(name: str, *, seed: int = 0, ood: bool = False, person: object |
         mimic_qpos=tuple((jadr(m.joint), jadr(m.source), m.multiplier) for m in MIMICS),
         palm_sites={side: int(model.site(f"{side}_palm").id) for side in ("left", "right")},
     )
-    world = World(name, model, data, seed, ood, binding, objects, {}, person=person)
+    world = World(name, model, data, seed, ood, binding, objects, {}, person=person, perturbation=perturbation)
+    free = [o.body_id for o in objects.values() if o.kind == "free"]
+    perturbation.contacts(model, [o.body_id for o in objects.values()], free, seed)
     world.grasp = GraspConstraints(world)
     world.reset(seed)
     return world

@@ -84,7 +84,7 @@ expect:
     - handover_plate            # 4
     - get_plate_from_human      # 5
     - pick_sponge               # 6, prerequisite
-    - brush_with_sponge         # 6, ends by timeout
+    - brush_with_sponge         # 6, 10 s of brushing
     - place_sponge              # 9
     - place_plate_to_stack      # 10
     - pick_can                  # 11, prerequisite
@@ -100,22 +100,22 @@ expect:
     - pick_tissue               # 19
     - pick_sponge               # 20
     - place_sponge              # 21
-  results:                      # the result of each skill's last run
-    pick_can: success
-    place_can: success
-    get_plate_from_human: success
-    pick_sponge: success
-    brush_with_sponge: timeout
-    place_sponge: success
+  results:                      # every run of each skill, in the order they ran
+    pick_can: [interrupted, success, success]
+    place_can: [success, interrupted, success]
+    wave: [ended, ended]
+    pick_plate_from_table: success
     handover_plate: success
+    get_plate_from_human: success
+    pick_sponge: [success, success]
+    brush_with_sponge: success
+    place_sponge: [success, success]
+    place_plate_to_stack: success
     cheers: ended
-    wave: ended
     shake_hands: ended
     take_photo: ended
     thumb_up: ended
     spread_hands: ended
-    pick_plate_from_table: success
-    place_plate_to_stack: success
     pick_tissue: success
   final: {left: empty, right: empty}
   refused: []

@@ -92,15 +92,15 @@ expect:
     - spread_hands              # 18
     - pick_stamp                # 19
     - place_stamp               # 20
-  results:                      # the result of each skill's last run
-    settle_cap: success
-    pick_stamp: success
+  results:                      # every run of each skill, in the order they ran
+    settle_cap: [success, success]
+    pick_stamp: [success, success, success]
     stamp_paper: success
-    place_stamp: success
+    place_stamp: [interrupted, success, success]
     pick_book: success
-    toggle_lamp: success
+    toggle_lamp: [success, success]
     wave: ended
-    handover_cap: success
+    handover_cap: [interrupted, success]
     shake_hands: ended
     take_photo: ended
     thumb_up: ended

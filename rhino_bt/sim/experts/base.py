@@ -70,11 +70,26 @@ HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky
 RETRACT_X = 0.12
 """A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
 back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
+HELD_LEVEL = 0.3
+"""The weight (m per unit of tilt) with which :meth:`ScriptedExpert.palm_line` keeps a held object
+level (:func:`carry_reach`'s ``level``)."""
+HELD_CLEAR_X = 0.14
+"""The nearest a held object's edge comes to the robot's body (m, world x; the torso's front is
+at about 0.1) when the clearing moves draw the hand back (:meth:`ScriptedExpert.back_x`)."""
 CARRY_TOL_M = 0.03
 """:func:`carry_reach` tries the seed poses when the held object's centre stays this far from
 its target (m)."""
 IK_TOL_M = 0.01
 """An IK solution this close to its target (m) is taken without trying other seeds."""
+BRANCH_STEP_RAD = 0.35
+"""A :meth:`ScriptedExpert.palm_line` step that moves an arm joint further than this (rad) changes
+the arm's IK branch; it is made in steps of at most this, on the line."""
+BRANCH_SAG_M = 0.05
+"""How far (m) a branch-changing swing may sag below its kinematic path under gravity and the
+servos' tracking lag (the margin its sweep check adds)."""
+FOREARM_POINT_FRAMES = ("_kp_forearm_mid", "_kp_forearm_third", "_kp_wrist")
+"""The forearm's key points (``{side}`` prefixed) whose sweep is checked with the hand's: a swing
+of the arm brings the forearm down onto what stands beside the hand (the tissue box)."""
 _IK_SEEDS = (
     np.array([-0.8, 0.2, 0.0, 1.2, 0.0]),
     np.array([-1.2, 0.1, 0.0, 1.8, 0.0]),
@@ -340,9 +355,45 @@ class ScriptedExpert:
         one joint-space move would swing out; the move's first and last steps are slower)."""
         start = self.palm_of(q, side)
         steps = max(1, math.ceil(float(np.linalg.norm(np.asarray(goal) - start)) / step_m))
+        sl = self.profile.arm_group(side).slice
+        held = self.held_in(side)
         for i in range(1, steps + 1):
-            q = self.reach(q, side, start + (np.asarray(goal) - start) * i / steps)
+            point = start + (np.asarray(goal) - start) * i / steps
+            if held is None:
+                nxt = self.reach_on_branch(q, side, point)
+            else:
+                # what the hand holds goes along the line kept level: a palm-only solve turns the
+                # palm, and a held plate came to the stack 30 degrees tilted after a few of them
+                offset = carried_centre(self, q, side, held) - self.palm_of(q, side)
+                nxt = carry_reach(self, q, side, held, point + offset, level=HELD_LEVEL)
+                if float(np.abs(nxt[sl] - q[sl]).max()) > BRANCH_STEP_RAD:  # not on this branch
+                    nxt = self.reach_on_branch(q, side, point)
+            q = nxt
             yield Phase(f"{name}_{i}", q, min_s=0.15, speed=0.3)
+
+    def reach_on_branch(self, q: np.ndarray, side: str, point: np.ndarray) -> np.ndarray:
+        """:meth:`reach` for a short move: when the arm cannot get there on its branch from ``q``
+        (a joint at its limit) and the solution found changes branch (an arm joint moves more
+        than :data:`BRANCH_STEP_RAD`), one joint-space move between the two swings the hand far
+        off the short way (from a held-out plate it knocked the tissue box over). Of the
+        solutions from the seed poses that get there, the nearest whose swing clears every free
+        object (:meth:`line_hits`, the end pose included) is taken; the plain :meth:`reach` when none does."""
+        sl = self.profile.arm_group(side).slice
+        best = self.reach(q, side, point)
+        if float(np.abs(best[sl] - q[sl]).max()) <= BRANCH_STEP_RAD:
+            return best
+        target = np.asarray(point, dtype=float) - self.pelvis
+        cands = [best, *(solve_reach(self.kinematics, self.profile, q0, side, target, iterations=120)
+                         for q0 in seed_poses(self.profile, q, side))]
+        good = [c for c in cands if float(np.linalg.norm(self.palm_of(c, side) - point)) <= 2 * IK_TOL_M]
+        good.sort(key=lambda c: float(np.linalg.norm(c[sl] - q[sl])))
+        boxes = self.object_boxes(SWEEP_MARGIN_M + BRANCH_SAG_M)
+        for cand in good:
+            if not self.line_hits(q, cand, side, boxes, ends=True, forearm=True):
+                if cand is not best:
+                    log.info("%s: a branch change that clears the table", self.skill_name)
+                return cand
+        return best
 
     def obj_dof(self, name: str) -> slice:
         """The ``qvel`` slice of a free object's joint."""
@@ -385,11 +436,14 @@ class ScriptedExpert:
             yield from self.detour_phases(self._cmd, phase)
             yield phase
 
-    def hand_points(self, q: np.ndarray, side: str) -> np.ndarray:
-        """World positions of the ``side`` hand's palm and finger links at joints ``q`` (5 x 3)."""
+    def hand_points(self, q: np.ndarray, side: str, *, forearm: bool = False) -> np.ndarray:
+        """World positions of the ``side`` hand's palm and finger links at joints ``q`` (5 x 3),
+        with ``forearm`` its forearm's key points too (:data:`FOREARM_POINT_FRAMES`, 8 x 3)."""
         frames = self.kinematics.link_frames(q)
         prefix = "L_" if side == "left" else "R_"
         names = [f"{side}_palm", *(prefix + f for f in HAND_POINT_FRAMES[1:])]
+        if forearm:
+            names += [side + f for f in FOREARM_POINT_FRAMES]
         points: np.ndarray = np.array([frames[n][:3, 3] for n in names]) + self.pelvis
         return points
 
@@ -406,6 +460,12 @@ class ScriptedExpert:
             boxes.append((name, centre - grow, centre + grow))
         return boxes
 
+    def clear_of(self, q: np.ndarray, side: str, allowed: tuple[str, ...] = (), margin: float = SWEEP_MARGIN_M) -> bool:
+        """Whether the ``side`` hand and forearm at joints ``q`` keep ``margin`` from every free
+        object no hand holds, apart from the ``allowed`` ones (what the hand goes to)."""
+        points = self.hand_points(q, side, forearm=True)
+        return not any(inside(points, lo, hi) for name, lo, hi in self.object_boxes(margin) if name not in allowed)
+
     def line_hits(
         self,
         q0: np.ndarray,
@@ -413,15 +473,16 @@ class ScriptedExpert:
         side: str,
         boxes: list[tuple[str, np.ndarray, np.ndarray]],
         ends: bool = False,
+        forearm: bool = False,
     ) -> list[str]:
-        """The ``boxes`` (:meth:`object_boxes`) a ``side`` hand point passes through on the
-        minimum-jerk joint-space move ``q0`` -> ``q1`` (:data:`SWEEP_SAMPLES` points; the end
-        pose counts too when ``ends``)."""
+        """The ``boxes`` (:meth:`object_boxes`) a ``side`` hand point (with ``forearm``, a forearm
+        point too) passes through on the minimum-jerk joint-space move ``q0`` -> ``q1``
+        (:data:`SWEEP_SAMPLES` points; the end pose counts too when ``ends``)."""
         hit: list[str] = []
         samples = np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:] if ends else np.linspace(0.0, 1.0, SWEEP_SAMPLES)[1:-1]
         for s in samples:
             w = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-            pts = self.hand_points(q0 + w * (q1 - q0), side)
+            pts = self.hand_points(q0 + w * (q1 - q0), side, forearm=forearm)
             for name, lo, hi in boxes:
                 if name not in hit and inside(pts, lo, hi):
                     hit.append(name)
@@ -522,6 +583,25 @@ class ScriptedExpert:
                         self._cmd[sl] = measured[sl]
                 return
 
+    def held_in(self, side: str) -> str | None:
+        """The object the ``side`` robot hand's grasp holds, or None."""
+        g = self.world.grasp
+        held: str | None = g.holding(f"robot_{side}") if g is not None else None
+        return held
+
+    def back_x(self, side: str, palm_x: float) -> float:
+        """How far back (m, world x) the ``side`` palm may come toward the body: ``palm_x``, or
+        less far while the hand holds an object that reaches behind the palm, so that the
+        object's near edge stays :data:`HELD_CLEAR_X` in front (a held plate's rim pressed on the
+        torso and tilted the plate in the hand)."""
+        held = self.held_in(side)
+        if held is None:
+            return palm_x
+        obj = self.world.objects[held]
+        near = float(self.obj(held)[0]) - float(max(obj.half_size[0], obj.half_size[1]))
+        behind = float(self.world.palm_pos(side)[0]) - near
+        return max(palm_x, HELD_CLEAR_X + behind)
+
     def clearance_phases(
         self, q: np.ndarray, sides: tuple[str, ...], over_table_x: float = 0.15, tuck: bool = True
     ) -> Iterator[Phase]:
@@ -555,7 +635,7 @@ class ScriptedExpert:
                     yield Phase(f"up_{side}", q, min_s=0.4, speed=0.3)
                 # back along a line at that height: one joint-space move sags over the table
                 # (from a handshake it swept the stamp off the table)
-                back = np.array([0.08, palm[1], max(float(palm[2]), TRANSIT_Z)])
+                back = np.array([self.back_x(side, 0.08), palm[1], max(float(palm[2]), TRANSIT_Z)])
                 for phase in self.palm_line(q, side, back, f"clear_{side}", 0.1):
                     q = phase.target
                     yield phase
@@ -563,7 +643,7 @@ class ScriptedExpert:
             if tuck and (palm[0] > RETRACT_X or palm[2] > RAISE_Z + 0.1):
                 # a raised hand (after a motion, or cleared high) swings out over the table's
                 # front on one joint-space move down: it comes down and back along a line instead
-                point = np.array([RETRACT_X - 0.07, palm[1], RAISE_Z + 0.05])
+                point = np.array([self.back_x(side, RETRACT_X - 0.07), palm[1], RAISE_Z + 0.05])
                 for phase in self.palm_line(q, side, point, f"tuck_{side}"):
                     q = phase.target
                     yield phase

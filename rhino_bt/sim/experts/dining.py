@@ -24,10 +24,13 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from rhino_bt.backends.base import Observation
+from rhino_bt.scenario import Skill
 from rhino_bt.sim.experts.base import (
     CARRY_TOL_M,
     HAND_CLOSED,
     HAND_OPEN,
+    PROGRESS_CAP,
     RAISE_Z,
     Phase,
     Reaction,
@@ -55,6 +58,8 @@ class PickPlateFromTable(ScriptedExpert):
     """Palm distance from the plate's centre (y) over the plate at the grasp (m)."""
     press_z = 0.06
     """Palm height over the plate's top at the grasp: the fingertips press on the plate (m)."""
+    steady_lifts = (0.0, 0.03, 0.06, 0.09)
+    """How much higher than ``press_z`` the steadying right hand may stay (m), lowest first."""
 
     def plan(self) -> Iterator[Phase]:
         p = self.obj("plate")
@@ -70,13 +75,21 @@ class PickPlateFromTable(ScriptedExpert):
         for side, sy in (("left", 1.0), ("right", -1.0)):
             q = self.reach(q, side, np.array([p[0], p[1] + sy * self.rim_in, top + 0.17]))
         yield Phase("above", q, min_s=0.8)
-        for side, sy in (("left", 1.0), ("right", -1.0)):
-            q = self.reach(q, side, np.array([p[0], p[1] + sy * self.rim_in, top + self.press_z]))
+        q = self.reach(q, "left", np.array([p[0], p[1] + self.rim_in, top + self.press_z]))
+        # the right hand only steadies the rim: where its wrist or forearm would come down within
+        # a margin of what stands beside the plate (a can 5 cm from the rim), it stays higher
+        for dz in self.steady_lifts:
+            right = self.reach(q, "right", np.array([p[0], p[1] - self.rim_in, top + self.press_z + dz]))
+            if self.clear_of(right, "right", ("plate",)):
+                break
+        q = right
         yield Phase("down", q, min_s=0.8, speed=0.1)
         # the right hand steadies the rim, open: closed, it would grab whatever else it touches
         # (the can beside the plate, in some layouts)
         q = self.hand(q, "left", HAND_CLOSED)
-        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8)
+        yield Phase(
+            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8, early=True
+        )
         for side in ("left", "right"):
             q = self.reach(q, side, self.world.palm_pos(side) + _UP * 0.12)
         yield Phase("lift", q, min_s=1.0, speed=0.12)
@@ -124,7 +137,9 @@ class GetPlateFromHuman(ScriptedExpert):
         q = self.reach(q, "left", grip)
         yield Phase("down", q, min_s=0.5, speed=0.08)
         q = self.hand(q, "left", HAND_CLOSED)
-        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=1.0)
+        yield Phase(
+            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=1.0, early=True
+        )
         yield Phase(
             "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("plate") == "robot_left", wait_s=1.5
         )
@@ -192,7 +207,9 @@ class PickTissue(ScriptedExpert):
         q = self.reach(q, "left", grip)
         yield Phase("down", q, min_s=0.6, speed=0.1)
         q = self.hand(q, "left", HAND_CLOSED)
-        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "tissue"), wait_s=0.8)
+        yield Phase(
+            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "tissue"), wait_s=0.8, early=True
+        )
         if not self.holds("left", "tissue"):
             return
         q = self.reach(q, "left", self.world.palm_pos("left") + _UP * 0.12)
@@ -314,9 +331,14 @@ class PlacePlateToStack(PlaceExpert):
 
 class BrushWithSponge(ScriptedExpert):
     """brush_with_sponge: the left hand holds the plate up in front, the right hand circles the
-    sponge over it, periodic: the plan never ends (the skill ends by its timeout)."""
+    sponge over it. The paper's success condition is to keep brushing for 10 s: progress is 1.0
+    once the success check (the sponge on the plate, both in hand) has held through
+    :attr:`brush_s` of strokes without a break; a sponge that slips off starts the count again,
+    and one that never comes back lets the skill time out, a failure the run reports."""
 
     expected_phases = 4
+    brush_s = 10.0
+    """How long the brushing must go on, unbroken (s)."""
     arms = ("left", "right")
     plate_at = np.array([0.30, 0.06, 1.10])
     """Where the plate's centre is held while brushing (world, m)."""
@@ -341,6 +363,21 @@ class BrushWithSponge(ScriptedExpert):
             q = carry_reach(self, q, "right", "sponge", point)
             yield Phase(f"stroke_{k % 4}", q, min_s=self.stroke_s, speed=0.3)
             k += 1
+
+    def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
+        """The skill starts: no brushing yet."""
+        super().reset(skill, observation, start_pose)
+        self._brushing_since: float | None = None
+
+    def _progress(self) -> float:
+        stroking = self.done_phases >= 2 and self.reacting is None  # present and over are done
+        if not (stroking and self.success()):
+            self._brushing_since = None
+            return min(PROGRESS_CAP, PROGRESS_CAP * self.done_phases / self.expected_phases)
+        if self._brushing_since is None:
+            self._brushing_since = self.now()
+        held = self.now() - self._brushing_since
+        return 1.0 if held >= self.brush_s else PROGRESS_CAP * min(1.0, 0.5 + 0.5 * held / self.brush_s)
 
 
 EXPERTS: dict[str, type[ScriptedExpert]] = {

@@ -161,7 +161,9 @@ class _CapExpert(ScriptedExpert):
         q = self.reach(q, "right", grip)
         yield Phase("down", q, min_s=0.5, speed=0.08)
         q = self.hand(q, "right", HAND_CLOSED)
-        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("right", "cap"), wait_s=2.0)
+        yield Phase(
+            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("right", "cap"), wait_s=2.0, early=True
+        )
 
 
 class SettleCap(_CapExpert):

@@ -9,8 +9,7 @@
   the skill's expert at the scenario's rate (``world.step`` substeps, the human posed idle)
   until the policy's progress passes the success threshold after the warm-up, or the skill's
   ``timeout_s``. Success is the skill's success check (:data:`rhino_bt.sim.success.SUCCESS_CHECKS`)
-  at that moment; a periodic skill (threshold 1.0, e.g. brush_with_sponge) succeeds when its
-  check holds at the timeout.
+  at that moment, and an episode that runs to the timeout fails.
 - ``run_episode(..., timeline=[DisturbEvent(1.0, "take_can", 2.0), ...])`` plays a script
   timeline against the skill: once the start is prepared, a fresh ``LeaderHuman`` is built
   with that timeline, its event times counted from the skill's start, and ``on_hold =
@@ -225,7 +224,7 @@ def skill_human(
         world.model,
         world.data,
         person,
-        [replace(e, t=e.t + t0) for e in script],
+        world.perturbation.timeline((replace(e, t=e.t + t0) for e in script), person.seed),
         scenario_id,
         base_pos=base_pos,
         holding=dict(setup.holding) if setup is not None else {},
@@ -250,6 +249,7 @@ def run_episode(
     profile: RobotProfile | None = None,
     timeline: Sequence[TimelineEvent] = (),
     on_step: Any = None,
+    perturb: int = 0,
 ) -> EpisodeResult:
     """One episode of ``skill_name`` driven by its expert (module docstring).
 
@@ -265,6 +265,7 @@ def run_episode(
             times counted from the skill's start.
         on_step: called ``(world, human, policy)`` after every tick of the skill (for tests
             and logs), or None.
+        perturb: the perturbation seed (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Returns:
         The episode's result.
@@ -272,11 +273,13 @@ def run_episode(
     from rhino_bt.robots.h1 import H1
     from rhino_bt.sim.experts import ExpertPolicies
     from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.perturb import Perturbation
 
     sc = _scenario(scenario)
     prof = profile or H1
-    person = Person.sample(person_seed)
-    world = build_world(sc.world, seed=layout_seed, ood=ood, person=person)
+    perturbation = Perturbation(perturb)
+    person = perturbation.person(Person.sample(person_seed))
+    world = build_world(sc.world, seed=layout_seed, ood=ood, person=person, perturbation=perturbation)
     kinematics = H1Kinematics()
     pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
     human = LeaderHuman(world.model, world.data, person, [], sc.id, base_pos=tuple(pelvis))
@@ -294,7 +297,6 @@ def run_episode(
     elapsed, progress, timed_out = drive(
         world, policy, skill, rate_hz=sc.rate_hz, max_s=max_s, human=human, on_step=watch
     )
-    periodic = skill.success.threshold >= 1.0
-    ok = bool(SUCCESS_CHECKS[skill_name](world, start)) and (not timed_out or periodic)
+    ok = bool(SUCCESS_CHECKS[skill_name](world, start)) and not timed_out
     reactions = tuple(getattr(policy, "reaction_log", ()))
     return EpisodeResult(skill_name, ok, float(np.round(elapsed, 4)), progress, timed_out, True, reactions, t0)
