@@ -126,14 +126,22 @@ def test_place_plate_to_stack_stops_while_the_human_touches_the_plate() -> None:
     if "place_plate_to_stack" not in EXPERTS:
         pytest.skip("place_plate_to_stack has no registered expert")
     result, rec = episode("dining", "place_plate_to_stack", DisturbEvent(0.3, "touch_plate", 2.0), "plate", side="left")
-    start, end = one_reaction(result, "human_touches_plate")
+    # one freeze per touch; a hand that lifts off the plate for a moment (past CLEAR_M) and
+    # comes back makes a second one, inside the same disturbance
+    log = [(r[1], r[2]) for r in result.reactions]
+    assert log and log == [("human_touches_plate", edge) for _ in log[::2] for edge in ("start", "end")], log
     touch = [k.t for k in rec.ticks if k.disturbing == "touch_plate"]
-    assert touch[0] <= start and end <= touch[-1] + 0.1
-    during = rec.during(start + 0.05, end - 0.05)
-    assert during
-    moved = max(float(np.abs(k.command - during[0].command).max()) for k in during)
-    assert moved < 1e-9  # frozen: the command does not change
-    assert all(k.held_by.get("plate") == "robot_left" for k in during)
+    spans = list(zip(result.reactions[::2], result.reactions[1::2], strict=True))
+    longest = max(b[0] - a[0] for a, b in spans)
+    for (start, _, _), (end, _, _) in spans:
+        assert touch[0] <= start and end <= touch[-1] + 0.1
+        during = rec.during(start + 0.05, end - 0.05)
+        if end - start < 0.2:
+            continue
+        moved = max(float(np.abs(k.command - during[0].command).max()) for k in during)
+        assert moved < 1e-9  # frozen: the command does not change
+        assert all(k.held_by.get("plate") == "robot_left" for k in during)
+    assert longest > 1.0  # it held still for most of the touch
     assert result.success and not result.timed_out
 
 

@@ -103,6 +103,8 @@ class MujocoSimBackend:
         if not np.all(np.isfinite(q)):
             q = self.world.robot_q()  # never send NaN to the actuators: hold instead
         self.world.set_ctrl(self.profile.clamp(q))
+        if command.hold:  # held still: whatever the arm held out, it still holds out
+            self.world.keep_offering()
         for _ in range(self.substeps):
             self.world.step()
         self._check_divergence(command)

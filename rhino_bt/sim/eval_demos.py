@@ -103,6 +103,13 @@ def run_grid(
         yield from pool.imap_unordered(_run, tasks)
 
 
+def brief(problems: Sequence[str], most: int = 2, width: int = 100) -> str:
+    """The first ``most`` failed checks, each cut to ``width`` characters: a skill's result or
+    the final state first, the skills list (long, and a consequence of the others) last."""
+    ordered = sorted(problems, key=lambda p: p.startswith("skills:"))
+    return "; ".join(p if len(p) <= width else p[: width - 3] + "..." for p in ordered[:most])
+
+
 def default_json_path(script_path: str | Path, ood: bool) -> Path:
     """``runs/eval_demos_<script>[_ood].json``."""
     return Path("runs") / f"eval_demos_{Path(script_path).stem}{'_ood' if ood else ''}.json"
@@ -151,7 +158,7 @@ def eval_demos_command(
     for run in run_grid(str(script_path), range(layouts), range(people), list(perturbs), ood, jobs):
         runs.append(run)
         progress_bar(len(runs), total, f"{sum(r.passed for r in runs)} passed", err)
-        verdict = "pass" if run.passed else "FAIL: " + "; ".join(p.split(": ", 1)[-1] for p in run.problems[:2])
+        verdict = "pass" if run.passed else "FAIL: " + brief(run.problems)
         print(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}", file=out, flush=True)
     runs.sort(key=lambda r: (r.perturb, r.layout, r.person))
     passed = sum(r.passed for r in runs)

@@ -291,6 +291,20 @@ class World:
         say it while they wait for the human's take."""
         self.offers[name] = float(self.data.time)
 
+    def keep_offering(self, within_s: float = 0.1) -> None:
+        """The robot is held still (a safety hold): what it was holding out stays held out. The
+        hand-over expert is not stepped during the hold, so nothing says the offer, and without
+        this it lapsed just as the person's hand came within the safety distance to take the
+        tissue: the person drew back, and the hand-over waited out its timeout.
+
+        Args:
+            within_s: offers said this recently are kept (the same lapse as :meth:`offering`).
+        """
+        now = float(self.data.time)
+        for name, t in self.offers.items():
+            if now - t <= within_s:
+                self.offers[name] = now
+
     def offering(self, name: str, within_s: float = 0.1) -> bool:
         """Whether the robot has held ``name`` out in the last ``within_s`` seconds (an offer
         lapses by itself once the skill that made it stops saying it)."""

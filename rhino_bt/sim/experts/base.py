@@ -25,7 +25,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -70,6 +70,8 @@ HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky
 RETRACT_X = 0.12
 """A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
 back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
+TORSO_HALF_Y = 0.12
+"""Half the width of the torso's front (m, world y): what a held object beside it cannot touch."""
 HELD_LEVEL = 0.3
 """The weight (m per unit of tilt) with which :meth:`ScriptedExpert.palm_line` keeps a held object
 level (:func:`carry_reach`'s ``level``)."""
@@ -81,6 +83,8 @@ CARRY_TOL_M = 0.03
 its target (m)."""
 IK_TOL_M = 0.01
 """An IK solution this close to its target (m) is taken without trying other seeds."""
+SHOULDER_YAW_WORK_RAD = 2.0
+"""How far a shoulder yaw turns outward in the experts' poses (rad; the joint itself: 4.45)."""
 BRANCH_STEP_RAD = 0.35
 """A :meth:`ScriptedExpert.palm_line` step that moves an arm joint further than this (rad) changes
 the arm's IK branch; it is made in steps of at most this, on the line."""
@@ -99,8 +103,30 @@ _IK_SEEDS = (
 )
 
 
+_UP = np.array([0.0, 0.0, 1.0])
 _MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
 """Sign of each arm joint from the left arm to the right's mirror pose."""
+
+
+def working_profile(profile: RobotProfile) -> RobotProfile:
+    """``profile`` with each shoulder's yaw range cut to :data:`SHOULDER_YAW_WORK_RAD` outward.
+
+    The H1's shoulder yaw turns 4.45 rad outward, far past any pose a person would use: an IK
+    free to go there held the plate out with the arm twisted back over itself (yaw 3.3 rad), and
+    the move from there to the hanging idle pose swung the forearm round through the plate
+    stack. The experts solve, and command, within the working range.
+    """
+    lower, upper = profile.lower.copy(), profile.upper.copy()
+    for side in ("left", "right"):
+        name = f"{side}_shoulder_yaw_joint"
+        if name not in profile.joint_names:
+            continue
+        i = profile.joint_names.index(name)
+        if side == "left":
+            upper[i] = min(upper[i], SHOULDER_YAW_WORK_RAD)
+        else:
+            lower[i] = max(lower[i], -SHOULDER_YAW_WORK_RAD)
+    return replace(profile, lower=lower, upper=upper)
 
 
 def seed_poses(profile: RobotProfile, q: np.ndarray, side: str) -> list[np.ndarray]:
@@ -212,7 +238,7 @@ class ScriptedExpert:
     ) -> None:
         self.world = world
         self.kinematics = kinematics
-        self.profile = profile
+        self.profile = working_profile(profile)
         self.skill_name = skill_name
         self.human = human
         self.check = SUCCESS_CHECKS.get(skill_name)
@@ -591,15 +617,18 @@ class ScriptedExpert:
 
     def back_x(self, side: str, palm_x: float) -> float:
         """How far back (m, world x) the ``side`` palm may come toward the body: ``palm_x``, or
-        less far while the hand holds an object that reaches behind the palm, so that the
-        object's near edge stays :data:`HELD_CLEAR_X` in front (a held plate's rim pressed on the
-        torso and tilted the plate in the hand)."""
+        less far while the hand holds an object in front of the torso (within
+        :data:`TORSO_HALF_Y`) that reaches behind the palm, so that the object's near edge stays
+        :data:`HELD_CLEAR_X` in front (a held plate's rim pressed on the torso and tilted the
+        plate in the hand)."""
         held = self.held_in(side)
         if held is None:
             return palm_x
         obj = self.world.objects[held]
-        near = float(self.obj(held)[0]) - float(max(obj.half_size[0], obj.half_size[1]))
-        behind = float(self.world.palm_pos(side)[0]) - near
+        centre, half = self.obj(held), float(max(obj.half_size[0], obj.half_size[1]))
+        if abs(float(centre[1])) - half > TORSO_HALF_Y:  # beside the torso, not in front of it
+            return palm_x
+        behind = float(self.world.palm_pos(side)[0]) - (float(centre[0]) - half)
         return max(palm_x, HELD_CLEAR_X + behind)
 
     def clearance_phases(
@@ -875,7 +904,8 @@ def carry_reach(
         pos = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
         res = pos - goal
         if level > 0.0:
-            res = np.concatenate([res, level * (f[:3, :3] @ zrel)[:2]])
+            # the whole axis against up: its x and y alone are as small for an object upside down
+            res = np.concatenate([res, level * (f[:3, :3] @ zrel - _UP)])
         out: np.ndarray = res
         return out
 

@@ -119,7 +119,10 @@ class ToggleLamp(ScriptedExpert):
         for phase in self.raise_phases(q, ("left",)):
             q = phase.target
             yield phase
-        press = self.tip_reach(q, top - _UP * 0.012)
+        # solved from the raise pose, not from where the last skill left the arm: from an arm
+        # still swinging down after handing the book over, the press pose came out on a branch
+        # whose fingertip stopped on the lamp's shade, 4 cm short of the button (office layout 0)
+        press = self.arm_from(q, "left", self.tip_reach(self.canonical_raise(q, "left"), top - _UP * 0.012))
         over = self.tip_reach(press, top + _UP * 0.06)
         yield Phase("over", over, min_s=0.8)
         yield Phase("press", press, min_s=1.2, speed=0.06, until=lambda: self.world.lamp_on != lamp0, early=True)
