@@ -103,7 +103,6 @@ _IK_SEEDS = (
 )
 
 
-_UP = np.array([0.0, 0.0, 1.0])
 _MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
 """Sign of each arm joint from the left arm to the right's mirror pose."""
 
@@ -904,8 +903,7 @@ def carry_reach(
         pos = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
         res = pos - goal
         if level > 0.0:
-            # the whole axis against up: its x and y alone are as small for an object upside down
-            res = np.concatenate([res, level * (f[:3, :3] @ zrel - _UP)])
+            res = np.concatenate([res, level * (f[:3, :3] @ zrel)[:2]])
         out: np.ndarray = res
         return out
 
