@@ -14,7 +14,7 @@ What it shares with the tree, so that only the *execution structure* differs:
   ``finish_request``, ``refuse_owner``).
 - The occupancy graph and its cheapest-path plans (rule 7).
 - The policies (the same :class:`~rhino_bt.policies.base.PolicyFactory`, e.g. ``DryPolicies``).
-- The safety decision of DESIGN §6 (distance, perception timeout, hysteresis):
+- The safety decision of docs/safety.md (distance, perception timeout, hysteresis):
   :class:`~rhino_bt.nodes.safety.SafetyMonitor`, the py_trees-free core of the tree's
   SafetySupervisor.
 

@@ -1,4 +1,4 @@
-"""Scenario -> py_trees tree: the only place that knows the tree's shape (DESIGN §5).
+"""Scenario -> py_trees tree: the only place that knows the tree's shape (docs/semantics.md).
 
 The compiled tree reads like the scenario: one branch per intention case, showing which
 intention leads to which skill through which guard, resolver and interrupt::

@@ -5,7 +5,7 @@ hand holds, and here also the values of the scenario's world variables, such as 
 whose edges are skills: an edge ``s --pick_can--> s'`` exists when ``pick_can``'s precondition
 holds in ``s`` and its transition turns ``s`` into ``s'``. The cheapest path (edge weight
 ``nominal_s``) from the current state to any state that meets a target's precondition is the
-series of prerequisites to run first (DESIGN §4 rule 7).
+series of prerequisites to run first (rule 7 of docs/semantics.md).
 
 - A :class:`State` is an immutable assignment of one value to every variable of the scenario,
   hands first (``left``, ``right``), then world variables in declaration order.

@@ -58,7 +58,7 @@ class NodeStyle:
     """How one kind of node is drawn.
 
     Args:
-        title: the name the legend shows (the node type, as DESIGN §5 names it).
+        title: the name the legend shows (the node type, as docs/semantics.md names it).
         shape: the Graphviz shape.
         fill: the fill colour.
         style: the Graphviz style (``filled``, ``rounded,filled``).

@@ -1,6 +1,6 @@
 """The Scenario types: the ground floor that every stage of rhino-bt reads.
 
-A *scenario* (DESIGN §3) says what the robot's hands may hold, which extra world variables
+A *scenario* (docs/dsl.md) says what the robot's hands may hold, which extra world variables
 exist, which skills there are with their start conditions and end transitions, which human
 intention leads to which skill, and the planner and safety parameters. A *script* is an
 intention timeline played against a scenario, with what is expected to happen.
@@ -62,7 +62,7 @@ def frozen_map(items: Mapping[str, str] | None = None) -> Mapping[str, str]:
 
 
 class SkillKind(str, Enum):
-    """What a skill is, which decides how the runtime rules treat it (DESIGN §4)."""
+    """What a skill is, which decides how the runtime rules treat it (docs/semantics.md)."""
 
     MANIPULATION = "manipulation"
     """Changes what the hands hold; interrupted by rule 6, ends on success or timeout."""
@@ -134,7 +134,7 @@ class PolicySpec:
 
 @dataclass(frozen=True)
 class Skill:
-    """One skill of a scenario, with every default of DESIGN §3 applied.
+    """One skill of a scenario, with every default of docs/dsl.md applied.
 
     Args:
         name: the skill's id (``pick_can``).
@@ -232,7 +232,7 @@ class Intention:
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """The debouncer and acceptance parameters of DESIGN §4, in ticks."""
+    """The debouncer and acceptance parameters of docs/semantics.md, in ticks."""
 
     window: int = 5
     stable_frames: int = 20
@@ -243,7 +243,7 @@ class PlannerParams:
 
 @dataclass(frozen=True)
 class SafetyParams:
-    """The safety supervisor's parameters (DESIGN §6)."""
+    """The safety supervisor's parameters (docs/safety.md)."""
 
     threshold_m: float = 0.10
     resume_margin_m: float = 0.02

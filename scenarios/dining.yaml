@@ -1,11 +1,11 @@
 # Scenario 1 of RHINO: the humanoid as a dining waiter.
 #
 # Objects on the table: a can, plates with food, a plate stack, a sponge and a tissue box.
-# Skill tables, intentions and planner parameters: reference/rhino-facts.md (the paper's table
+# Skill tables, intentions and planner parameters: the RHINO paper and its authors' released code (the paper's table
 # puts the plate of pick_plate_from_table in the right hand; its text, the other plate skills
 # and the released code use the left hand, and so does this file).
 # nominal_s is the paper's measured average duration of each learned policy (the path weight).
-# The DSL is DESIGN.md §3; the runtime rules (acceptance, interruption, resolver) are §4.
+# The DSL is docs/dsl.md; the runtime rules (acceptance, interruption, resolver) are docs/semantics.md.
 # Plain YAML only: the loader refuses anchors and aliases, so the motion policy is repeated.
 
 scenario: dining

@@ -1,8 +1,8 @@
 # Scenario 2 of RHINO: the humanoid as an office assistant.
 #
 # Objects: a baseball cap and a hat rack, a book shelf, a stamp and a paper, a desk lamp.
-# Skill tables, intentions and planner parameters: reference/rhino-facts.md; DSL: DESIGN.md §3;
-# runtime rules: DESIGN.md §4. Plain YAML only (the loader refuses anchors and aliases).
+# Skill tables, intentions and planner parameters: the RHINO paper and its authors' released code; DSL: docs/dsl.md;
+# runtime rules: docs/semantics.md. Plain YAML only (the loader refuses anchors and aliases).
 #
 # What the hands may hold between skills: only the stamp. The cap and the book are handed over
 # within one skill and never held between skills, so they are no hand labels. Where the cap is

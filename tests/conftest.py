@@ -1,6 +1,6 @@
 """Shared helpers for the runtime-rule tests: write a small scenario and script, run it dry.
 
-The timing model the tests derive their expectations from (DESIGN §4, 30 Hz):
+The timing model the tests derive their expectations from (docs/semantics.md, 30 Hz):
 
 - tick ``k`` is at ``t = k / 30``; a script intention is shown during ``[t, t + hold_s)``;
 - the debouncer averages ``window`` (5) ticks, so a gesture whose first tick is ``g`` becomes

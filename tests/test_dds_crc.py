@@ -22,7 +22,7 @@ from rhino_bt.backends.h1_dds.crc import (
 
 
 def unitree_word_loop(words: list[int]) -> int:
-    """The robot's loop as FACTS §4 describes it: each 32-bit word MSB first, poly 0x04C11DB7."""
+    """The robot's loop as the unitree_go IDL describes it: each 32-bit word MSB first, poly 0x04C11DB7."""
     crc = 0xFFFFFFFF
     for word in words:
         bit = 1 << 31

@@ -1,4 +1,4 @@
-"""Every form of DESIGN §3 is accepted as written, with the documented defaults."""
+"""Every form of docs/dsl.md is accepted as written, with the documented defaults."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Scripts (intention timelines): the DESIGN §3 form, defaults, ordering and every check."""
+"""Scripts (intention timelines): the docs/dsl.md form, defaults, ordering and every check."""
 
 from __future__ import annotations
 

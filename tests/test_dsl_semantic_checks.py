@@ -1,4 +1,4 @@
-"""The checks of DESIGN §3: names, hand objects, reverse pairs, reachability, intentions."""
+"""The checks of docs/dsl.md: names, hand objects, reverse pairs, reachability, intentions."""
 
 from __future__ import annotations
 

@@ -49,7 +49,7 @@ def test_ranges_are_the_profile_ranges(model: mujoco.MjModel) -> None:
     for i, name in enumerate(h1.JOINT_NAMES):
         assert np.allclose(model.joint(name).range, [h1.H1.lower[i], h1.H1.upper[i]]), name
         assert np.allclose(model.actuator_ctrlrange[i], [h1.H1.lower[i], h1.H1.upper[i]])
-    # FACTS §2: left ranges, the right ones mirrored
+    # Unitree's H1 URDF: left ranges, the right ones mirrored
     assert np.allclose(model.joint("left_shoulder_roll_joint").range, [-0.34, 3.11])
     assert np.allclose(model.joint("right_shoulder_roll_joint").range, [-3.11, 0.34])
     assert np.allclose(model.joint("left_shoulder_yaw_joint").range, [-1.3, 4.45])
@@ -58,7 +58,7 @@ def test_ranges_are_the_profile_ranges(model: mujoco.MjModel) -> None:
 
 
 FACTS_ARM = [
-    # child body, joint axis, origin xyz, child mass (FACTS §2, left side)
+    # child body, joint axis, origin xyz, child mass (Unitree's H1 URDF, left side)
     ("left_shoulder_pitch_link", (0, 1, 0), (0.0055, 0.15535, 0.42999), 1.033),
     ("left_shoulder_roll_link", (1, 0, 0), (-0.0055, 0.0565, -0.0165), 0.793),
     ("left_shoulder_yaw_link", (0, 0, 1), (0.0, 0.0, -0.1343), 0.839),
@@ -121,7 +121,7 @@ def test_head_camera_looks_forward_and_pitches_down(model: mujoco.MjModel) -> No
     assert np.allclose(view, [1.0, 0.0, 0.0], atol=1e-9)
     assert model.cam_bodyid[cam] == model.body("head_pitch_link").id
     pelvis = data.xpos[model.body("pelvis").id]
-    # FACTS §1: the D435 mount on torso_link at x 0.108, z 0.693
+    # Unitree's H1 URDF: the D435 mount on torso_link at x 0.108, z 0.693
     assert np.allclose(data.cam_xpos[cam] - pelvis, [0.11, 0.0, 0.693], atol=0.01)
     data.qpos[model.joint("head_pitch_joint").qposadr[0]] = 0.9
     mujoco.mj_forward(model, data)

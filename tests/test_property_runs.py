@@ -1,5 +1,5 @@
 """Random small scenarios and scripts: rejected with located diagnostics, or run dry keeping
-the invariants of DESIGN §4 (checked on the summary and the tick log):
+the invariants of docs/semantics.md (checked on the summary and the tick log):
 
 - at most one skill at a time: idle aside, each run starts no earlier than the previous ended;
 - the occupancy and state change only on a tick where a run ended with success (a forward

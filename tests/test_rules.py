@@ -1,4 +1,4 @@
-"""DESIGN §4 rules 1-10, each driven through a small dry script with the ticks derived here.
+"""docs/semantics.md rules 1-10, each driven through a small dry script with the ticks derived here.
 
 Timing (see conftest): a gesture first shown on tick g is the candidate from tick g + 2 (3 of
 the 5 window frames) and reaches count n on tick g + 2 + n - 1. A skill starts on the

@@ -1,4 +1,4 @@
-"""The safety supervisor (DESIGN §6): FK key points of the measured joints, the human's hand
+"""The safety supervisor (docs/safety.md): FK key points of the measured joints, the human's hand
 points, the minimum distance and its pair, hysteresis, perception timeout, non-finite input."""
 
 from __future__ import annotations

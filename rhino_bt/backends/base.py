@@ -1,6 +1,6 @@
 """The Backend protocol: what the runtime reads from a robot and writes to it every tick.
 
-A backend is the tick loop's only window on the world (DESIGN §2): ``read()`` gives the robot's
+A backend is the tick loop's only window on the world (docs/semantics.md): ``read()`` gives the robot's
 measured joints and what perception sees of the human, ``write()`` takes joint position
 targets. The dry kinematic stand-in, the MuJoCo simulation and the real H1 over DDS all
 implement it; none of them knows anything about trees.
@@ -34,7 +34,7 @@ class RobotState:
 
 @dataclass(frozen=True)
 class HumanFeatures:
-    """What the perception stack reports of the human beyond the hand points (DESIGN §8).
+    """What the perception stack reports of the human beyond the hand points (docs/sim.md, Perception).
 
     All positions are in the robot's base frame (the pelvis), metres.
 

@@ -1,6 +1,6 @@
 """The scenario language: YAML scenarios and scripts in, validated Scenario and Script out.
 
-This package is the only place that knows YAML (DESIGN §1, §3). Every problem in a file is
+This package is the only place that knows YAML (README.md, Layout). Every problem in a file is
 reported at once, each as ``FILE:LINE:COL: error: message (hint)``; see ``docs/dsl.md``.
 """
 

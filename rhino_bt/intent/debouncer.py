@@ -4,7 +4,7 @@ The intention recogniser (a script, the simulation's ground truth, or the learne
 transformer) gives one probability per intention class every tick. Single frames flicker, so
 RHINO averages the last ``window`` frames and calls the arg-max of that average the
 *candidate*; its *count* is how many consecutive ticks it has been the candidate. Acceptance
-(DESIGN §4 rule 1) compares the count with a threshold that depends on what the robot does,
+(rule 1 of docs/semantics.md) compares the count with a threshold that depends on what the robot does,
 which is the planner's business, not the debouncer's.
 
 - Ties in the average keep the previous candidate, else the class declared first wins, so the

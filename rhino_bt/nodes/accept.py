@@ -1,4 +1,4 @@
-"""AcceptIntention: the first node of the task tree, where rules 1-5 of DESIGN §4 happen.
+"""AcceptIntention: the first node of the task tree, where rules 1-5 of docs/semantics.md happen.
 
 - Every task tick: starts the planner's tick (clock), then lets the planner consider the
   debouncer's reading (:meth:`~rhino_bt.nodes.planner.PlannerState.consider`).

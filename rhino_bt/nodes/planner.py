@@ -1,4 +1,4 @@
-"""The planner state: the rules of DESIGN §4 that are not local to one branch of the tree.
+"""The planner state: the rules of docs/semantics.md that are not local to one branch of the tree.
 
 A compiled tree reacts to the human through one small mutable object, shared by its nodes
 through the tree's own blackboard namespace (key ``planner``). It holds

@@ -2,7 +2,7 @@
 
 SafetySupervisor (every tick, before anything else):
 
-- The robot's 14 safety key points (seven per arm, DESIGN §6) from forward kinematics of the
+- The robot's 14 safety key points (seven per arm, docs/safety.md) from forward kinematics of the
   *measured* joints (the ``key_points`` callable, e.g. pinocchio's
   :class:`~rhino_bt.robots.kinematics.H1Kinematics`; without one, the points the backend
   reports), and the human's 10 hand points (wrist and four fingertips per hand,

@@ -1,13 +1,13 @@
 """The Unitree H1 upper body with Inspire hands and a 2-DoF active head, as a robot profile.
 
-Joint names, ranges and speed limits are from the H1 facts sheet (``reference/h1/FACTS.md``
-§2): per arm shoulder pitch/roll/yaw, elbow and wrist roll; per hand the six actuated Inspire
+Joint names, ranges and speed limits are from Unitree's H1 URDF: per arm shoulder
+pitch/roll/yaw, elbow and wrist roll; per hand the six actuated Inspire
 joints; the head's yaw and pitch servos (not in any Unitree file: their ranges here are the
 project's choice for the TeleVision-style active head).
 
 Also defined here, because every consumer of the joint vector needs the same values: the
 position-servo gains and torque limits per joint (the simulator's actuators), and the names
-of the 14 safety key points of DESIGN §6 (seven per arm, left arm first), which the model
+of the 14 safety key points of docs/safety.md (seven per arm, left arm first), which the model
 file carries as sites and :mod:`rhino_bt.robots.kinematics` computes with pinocchio.
 """
 
@@ -44,7 +44,7 @@ GROUPS = build_groups([("left_arm", 5), ("right_arm", 5), ("left_hand", 6), ("ri
 _LEFT_ARM_RANGE = [(-2.87, 2.87), (-0.34, 3.11), (-1.3, 4.45), (-1.25, 2.61), (-3.0543, 3.0543)]
 _RIGHT_ARM_RANGE = [(-2.87, 2.87), (-3.11, 0.34), (-4.45, 1.3), (-1.25, 2.61), (-3.0543, 3.0543)]
 _HAND_RANGE = [(-0.1, 1.3), (-0.1, 0.6), (0.0, 1.7), (0.0, 1.7), (0.0, 1.7), (0.0, 1.7)]
-# Head pitch reaches down to 1.2 rad: the real H1's fixed D435 looks 0.89 rad down (FACTS §1,
+# Head pitch reaches down to 1.2 rad: the real H1's fixed D435 looks 0.89 rad down (Unitree's H1 URDF,
 # d435 rpy), and the table top is that far below the camera.
 _HEAD_RANGE = [(-1.0, 1.0), (-0.5, 1.2)]
 _RANGES = _LEFT_ARM_RANGE + _RIGHT_ARM_RANGE + _HAND_RANGE + _HAND_RANGE + _HEAD_RANGE
@@ -61,11 +61,11 @@ _ACCELERATION = np.array([40.0] * 10 + [np.inf] * 12 + [20.0, 20.0])
 _ARM_RAMP = VelocityRamp(start=1.0, end=6.0, duration_s=3.0, groups=("left_arm", "right_arm"))
 
 # Arms at rest. NB: at q = 0 the H1's forearm already points forward (elbow bent 90 degrees,
-# FACTS §2: the hand base at x 0.282 in the pelvis frame); elbow +1.57 hangs the forearm down.
+# Unitree's H1 URDF: the hand base at x 0.282 in the pelvis frame); elbow +1.57 hangs the forearm down.
 _ARM_REST = np.array([0.0, 0.0, 0.0, 1.57, 0.0])
 _HAND_OPEN = np.zeros(6)
 _HAND_HOLDING = np.array([0.6, 0.3, 1.0, 1.0, 1.0, 1.0])
-# The head looks down at the table, as the real robot's fixed D435 does (0.89 rad, FACTS §1).
+# The head looks down at the table, as the real robot's fixed D435 does (0.89 rad, Unitree's H1 URDF).
 _HEAD_DOWN = np.array([0.0, 0.9])
 
 
@@ -76,7 +76,7 @@ def idle_pose(hands: Mapping[str, str]) -> np.ndarray:
     return np.concatenate([_ARM_REST, _ARM_REST, left, right, _HEAD_DOWN])
 
 
-# Position-servo gains per joint (Nm/rad, Nm s/rad) and torque limits (Nm, FACTS §2 efforts).
+# Position-servo gains per joint (Nm/rad, Nm s/rad) and torque limits (Nm, Unitree's H1 URDF efforts).
 # Arms: kp 120, kd 6, as the released RHINO code commands them. Inspire fingers: effort 1 Nm,
 # gains that close a finger in about 0.1 s. Head: two Dynamixel-class servos (about 4 Nm).
 _ARM_KP = [120.0] * 5
@@ -94,7 +94,7 @@ KP: np.ndarray = np.array(_ARM_KP * 2 + _HAND_KP * 2 + _HEAD_KP)
 KD: np.ndarray = np.array(_ARM_KD * 2 + _HAND_KD * 2 + _HEAD_KD)
 """Velocity gain of each joint's servo (Nm s/rad)."""
 EFFORT: np.ndarray = np.array(_ARM_EFFORT * 2 + _HAND_EFFORT * 2 + _HEAD_EFFORT)
-"""Torque limit of each joint (Nm): FACTS §2 efforts; the head's is the project's choice."""
+"""Torque limit of each joint (Nm): Unitree's H1 URDF efforts; the head's is the project's choice."""
 
 KEY_POINT_KINDS: tuple[str, ...] = (
     "shoulder_pitch",
@@ -105,7 +105,7 @@ KEY_POINT_KINDS: tuple[str, ...] = (
     "forearm_mid",
     "forearm_third",
 )
-"""The seven key points per arm (DESIGN §6): the shoulder pitch, shoulder yaw, elbow and wrist
+"""The seven key points per arm (docs/safety.md): the shoulder pitch, shoulder yaw, elbow and wrist
 joint origins; the midpoints shoulder yaw-elbow and elbow-wrist; the point one third of the way
 from the elbow to the wrist."""
 
@@ -131,7 +131,7 @@ PROFILES: dict[str, RobotProfile] = {"h1": H1}
 
 
 # ----------------------------------------------------------------------------- the real H1 over DDS
-# FACTS §4: the unitree_go LowCmd_/LowState_ have 20 motor slots; the right arm comes first.
+# the unitree_go IDL: the unitree_go LowCmd_/LowState_ have 20 motor slots; the right arm comes first.
 
 DDS_ARM_MOTORS: dict[str, int] = {
     "right_shoulder_pitch_joint": 12,
@@ -148,11 +148,11 @@ DDS_ARM_MOTORS: dict[str, int] = {
 DDS_LOCKED_MOTORS: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11)
 """Legs and torso: locked at the pose measured at start (slot 9 is unused)."""
 DDS_LOCKED_KP = 300.0
-"""Gain that locks the legs and torso (Unitree's xr_teleoperate H1 arm controller, FACTS §4)."""
+"""Gain that locks the legs and torso (Unitree's xr_teleoperate H1 arm controller, the unitree_go IDL)."""
 DDS_LOCKED_KD = 5.0
 """Damping of the locked legs and torso, and of every motor once released."""
 DDS_WEAK_MOTORS: frozenset[int] = frozenset({10, 11, *DDS_ARM_MOTORS.values()})
-"""Ankles and arms: mode 0x01 ("weak" motors); the others take 0x0A (FACTS §4)."""
+"""Ankles and arms: mode 0x01 ("weak" motors); the others take 0x0A (the unitree_go IDL)."""
 
 DDS_WRIST = "held"
 """How the wrist roll (``*_hand_joint``) is driven over DDS: it has no slot in the public
@@ -173,7 +173,7 @@ INSPIRE_ORDER: tuple[str, ...] = tuple(
         "thumb_proximal_yaw",
     )
 )
-"""The profile joint of each Inspire DDS slot (FACTS §4: right hand first; pinky, ring, middle,
+"""The profile joint of each Inspire DDS slot (the unitree_go IDL: right hand first; pinky, ring, middle,
 index, thumb bend, thumb rotation)."""
 
 _INSPIRE_RANGE = {"pinky_proximal": (0.0, 1.7), "ring_proximal": (0.0, 1.7), "middle_proximal": (0.0, 1.7),

@@ -131,7 +131,7 @@ class H1Kinematics:
         }
 
     def key_points(self, q: np.ndarray) -> np.ndarray:
-        """The 14 safety key points of DESIGN §6 (:data:`rhino_bt.robots.h1.KEY_POINT_NAMES`).
+        """The 14 safety key points of docs/safety.md (:data:`rhino_bt.robots.h1.KEY_POINT_NAMES`).
 
         Args:
             q: joint positions in :data:`rhino_bt.robots.h1.JOINT_NAMES` order.

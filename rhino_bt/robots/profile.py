@@ -3,7 +3,7 @@
 A profile is the robot as the tree and the policies see it: a flat vector of joint position
 targets in a fixed order (for the H1 upper body: arms 2x5, hands 2x6, head 2), the groups
 that slice it, the joint ranges and speed limits, and the idle pose that fits what the hands
-hold (DESIGN §4 rule 9). Backends translate this vector to their own actuators.
+hold (rule 9 of docs/semantics.md). Backends translate this vector to their own actuators.
 
 The limits the command filter (:mod:`rhino_bt.runtime.command_filter`) enforces between every
 policy and every backend also live here: the joint ranges, the speed limits, the acceleration

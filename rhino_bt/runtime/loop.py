@@ -1,4 +1,4 @@
-"""The tick loop: read, debounce, tick, filter, write, log, on deadlines at ``rate_hz`` (DESIGN §2).
+"""The tick loop: read, debounce, tick, filter, write, log, on deadlines at ``rate_hz`` (docs/semantics.md).
 
 One tick:
 

@@ -1,7 +1,7 @@
 """Progress from the world: a skill's success check stands in for a policy that reports none.
 
 SkillLeaf ends a manipulation when its policy's progress passes the success threshold
-(DESIGN §4 rule 8). A learned policy has its success head for that, a scripted expert its
+(rule 8 of docs/semantics.md). A learned policy has its success head for that, a scripted expert its
 phases; a policy that gives no progress (``None``) would never end but by its timeout. In the
 simulation the world can say instead: :class:`SuccessCheckedPolicy` reports progress 1.0 once
 the skill's success check (:mod:`rhino_bt.sim.success`) holds, 0.0 before.

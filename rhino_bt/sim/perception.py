@@ -24,7 +24,7 @@ all of it is read from MuJoCo's kinematic state, no rendering needed:
   image; 0 when either is out of view.
 
 :func:`feature_vector` flattens an observation into the learner's 67 human features; the
-learner inserts the 10 occupancy values after the first 48 (DESIGN §8: 36 + 12 + 10 + 19).
+learner inserts the 10 occupancy values after the first 48 (36 + 12 + 10 + 19, docs/sim.md).
 """
 
 from __future__ import annotations
@@ -293,7 +293,7 @@ class HumanSensor:
 
 
 def feature_vector(obs: HumanObservation, object_names: Sequence[str]) -> np.ndarray:
-    """The 67 human features of one frame (DESIGN §8 without the occupancy one-hot).
+    """The 67 human features of one frame (the learner's vector without the occupancy one-hot).
 
     Layout (float32): ``[0:36]`` 6D rotations (L shoulder, L elbow, L wrist, R shoulder,
     R elbow, R wrist, 6 each, see the module docstring); ``[36:48]`` hand joints (L 6, R 6);

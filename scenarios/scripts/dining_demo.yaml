@@ -4,7 +4,7 @@
 # round: the robot picks it from the table, hands it to the human, gets it back, washes it and
 # puts it on the stack.
 #
-# Timing (DESIGN §4, planner of dining.yaml, 30 Hz): a gesture becomes the candidate 3 ticks
+# Timing (docs/semantics.md, planner of dining.yaml, 30 Hz): a gesture becomes the candidate 3 ticks
 # after it starts and is accepted 20 ticks later (about t + 0.75 s); interrupting a running
 # manipulation needs 30 ticks (cancel: 20), i.e. a gesture held > 1.2 s; nothing is accepted for
 # 30 ticks after a manipulation ends. A manipulation succeeds after about 0.85 * nominal_s

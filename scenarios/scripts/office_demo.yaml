@@ -3,7 +3,7 @@
 # by the resolver, an interruption undone by a reverse skill, a cancel undone by a reverse
 # skill, a hand inside the safety distance and a lost human observation.
 #
-# Timing (DESIGN §4, planner of office.yaml, 30 Hz): a gesture becomes the candidate 3 ticks
+# Timing (docs/semantics.md, planner of office.yaml, 30 Hz): a gesture becomes the candidate 3 ticks
 # after it starts and is accepted 20 ticks later (about t + 0.75 s); interrupting a running
 # manipulation needs 30 ticks (cancel: 20), i.e. a gesture held > 1.2 s; nothing is accepted for
 # 30 ticks after a manipulation ends. A manipulation succeeds after about 0.85 * nominal_s

@@ -1,6 +1,6 @@
 """The CRC the H1 checks on every ``LowCmd_``: CRC-32/MPEG-2 over the packed C struct.
 
-What the robot computes (FACTS §4), stated as an algorithm:
+What the robot computes (the unitree_go IDL), stated as an algorithm:
 
 1. Lay the message out as the C struct: members in order, natural alignment, little-endian
    (812 bytes for ``LowCmd_``, 1180 for ``LowState_``; :data:`LOWCMD_LAYOUT`,

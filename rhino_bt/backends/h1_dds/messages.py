@@ -1,7 +1,7 @@
 """The DDS message types the H1 speaks, as Cyclone DDS IDL structs (``unitree_go`` layout).
 
-The real H1 (and Unitree's own simulator) speak the ``unitree_go`` IDL (FACTS §4). The PyPI
-wheel of Unitree's Python SDK does not import (FACTS §6), so the structs are declared here with
+The real H1 (and Unitree's own simulator) speak the ``unitree_go`` IDL. The PyPI
+wheel of Unitree's Python SDK does not import here, so the structs are declared here with
 ``cyclonedds.idl.IdlStruct``. What a robot checks is what is kept exactly:
 
 - the type names: ``unitree_go.msg.dds_.LowCmd_`` becomes ``unitree_go::msg::dds_::LowCmd_`` on

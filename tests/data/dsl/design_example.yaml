@@ -1,4 +1,4 @@
-# DESIGN §3's example scenario, as written, plus the skills it names but does not declare.
+# docs/dsl.md's example scenario, as written, plus the skills it names but does not declare.
 scenario: dining                  # id: [a-z][a-z0-9_]*
 title: Humanoid as a dining waiter
 robot: h1                         # robot profile
@@ -29,7 +29,7 @@ skills:
     arm: dual
     start: [any, empty]
     policy: {type: diffusion, checkpoint: models/checkpoints/motion.pt}
-  # --- not in DESIGN §3's sketch: the skills it names without declaring ---
+  # --- not in docs/dsl.md's sketch: the skills it names without declaring ---
   place_can:
     arm: right
     start: [any, can]

@@ -1,4 +1,4 @@
-# DESIGN §3's example script, pointed at the design example scenario.
+# docs/dsl.md's example script, pointed at the design example scenario.
 scenario: ../design_example.yaml          # relative to this file
 duration_s: 40
 people: {seed: 3}                 # optional: which simulated person performs the gestures
