@@ -608,6 +608,7 @@ class LeaderHuman:
         self._offered: dict[int, str] = {}
         self._released_at: dict[str, float] = {}
         self._reached_for: dict[str, float] = {}
+        self._bodies: dict[str, int | None] = {}
         palms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{s}_palm") for s in G.SIDES]
         self._robot_palms = [i for i in palms if i >= 0]
         self._held: dict[str, _Held] = {}
@@ -846,8 +847,10 @@ class LeaderHuman:
                 self._reached_for[name] = self._t
 
     def _object_body(self, name: str) -> int | None:
-        i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-        return i if i >= 0 else None
+        if name not in self._bodies:  # looked up once: this runs every tick of an offer
+            i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+            self._bodies[name] = i if i >= 0 else None
+        return self._bodies[name]
 
     # ---------------------------------------------------------------- disturbances
 

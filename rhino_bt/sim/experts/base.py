@@ -319,8 +319,7 @@ class ScriptedExpert:
 
     def holds(self, side: str, name: str) -> bool:
         """Whether the ``side`` robot hand's grasp holds ``name``."""
-        g = self.world.grasp
-        return bool(g is not None and g.holding(f"robot_{side}") == name)
+        return self.held_in(side) == name
 
     def success(self) -> bool:
         """The skill's success check now."""
