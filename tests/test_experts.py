@@ -121,3 +121,40 @@ def test_idle_keeps_a_held_plate_where_the_clearing_left_it() -> None:
     assert np.allclose(out.q[arm], tucked[arm])  # the holding arm stays where it was
     assert world.holder_of("plate") == "robot_left"
     assert lowest > TABLE_TOP + 0.1  # never down on the table
+
+
+def test_idle_brings_a_tucked_arm_down_behind_the_table_edge() -> None:
+    # a tuck left after a handshake on another inverse-kinematics branch than the hanging arm:
+    # one joint-space move to the idle pose swung the hand forward onto the table top, where it
+    # took the sponge beside it; idle first goes down along a line behind the edge
+    import numpy as np
+
+    from rhino_bt.backends.base import Command
+    from rhino_bt.backends.mujoco_sim import MujocoSimBackend
+    from rhino_bt.policies.base import PolicyInput
+    from rhino_bt.sim.experts.base import TABLE_EDGE_X
+    from rhino_bt.sim.layout import TABLE_TOP
+
+    kin = H1Kinematics()
+    world = build_world("dining", seed=0)
+    sc = _scenario("dining")
+    idle = ClearingIdle(world, kin, H1, "idle")
+    tucked = H1.idle_pose({})
+    arm = H1.arm_group("right").slice
+    tucked[arm] = [0.64, -0.88, 0.64, -0.72, -0.64]  # the palm at (0.05, -0.22, 1.17), behind the edge
+    world.set_robot_q(tucked)
+    backend = MujocoSimBackend(world, H1, None, sc.period_s)
+    idle.reset(sc.skills["idle"], backend.read(0.0), tucked)
+    bodies = [world.model.body(f"R_{f}").id for f in ("hand_base_link", "index_intermediate", "pinky_intermediate")]
+    furthest = -np.inf
+    for k in range(150):  # 5 s
+        t = k * sc.period_s
+        out = idle.step(PolicyInput(backend.read(t), t, {"left": "empty", "right": "empty"}))
+        backend.write(Command(out.q, source="idle"))
+        hand = world.data.xpos[bodies]
+        low = hand[hand[:, 2] < TABLE_TOP + 0.03]
+        if len(low):
+            furthest = max(furthest, float(low[:, 0].max()))
+    assert furthest < TABLE_EDGE_X  # expected: the hand never over the table below its top
+    assert np.allclose(out.q[arm], H1.idle_pose({})[arm])  # and then the idle pose
+    assert world.palm_pos("right")[2] < TABLE_TOP - 0.05

@@ -201,3 +201,25 @@ def test_get_plate_from_offering_human(seed: int, ood: bool) -> None:
         human.step(float(world.data.time))
     assert SUCCESS_CHECKS["get_plate_from_human"](world, start)
     assert world.holder_of("plate") == "robot_left" and not human.holding
+
+
+def test_place_plate_slides_out_from_under_a_released_plate_before_rising() -> None:
+    # fingers that reach under the released plate (a plate taken turned from the human sat on
+    # them) lifted it off the stack again on the way up: the hand first slides out level
+    world = build_world("dining", seed=0)
+    expert = D.PlacePlateToStack(world, H1Kinematics(), H1, "place_plate_to_stack")
+    plate = world.object_pos("plate")
+    q = world.robot_q()
+    inside = expert.reach(q, "left", plate + np.array([-D.PLATE_RADIUS + 0.04, 0.0, 0.03]))
+    fingers = expert.hand_points(inside, "left")[1:]
+    assert np.any(np.linalg.norm(fingers[:, :2] - plate[:2], axis=1) < D.PLATE_RADIUS)
+    assert np.any(fingers[:, 2] < plate[2])  # fingers hang below the plate's centre, inside its rim
+    phases = list(expert.slide_out_phases(inside))
+    assert phases and all(p.name.startswith("slide_out_") for p in phases)
+    end = phases[-1].target
+    out = expert.hand_points(end, "left")[1:]
+    assert np.all(np.linalg.norm(out[:, :2] - plate[:2], axis=1) > D.PLATE_RADIUS + D.SLIDE_CLEAR_M - 0.01)
+    assert abs(expert.palm_of(end, "left")[2] - expert.palm_of(inside, "left")[2]) < 0.01  # level
+    # a hand above the plate: nothing to slide out of
+    above = expert.reach(q, "left", plate + np.array([0.0, 0.0, 0.15]))
+    assert list(expert.slide_out_phases(above)) == []

@@ -12,7 +12,7 @@ from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.sim.experts import ExpertPolicies
 from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN
 from rhino_bt.sim.experts.setup import _observation, _scenario
-from rhino_bt.sim.grasp import CLOSE_CMD, OPEN_CMD
+from rhino_bt.sim.grasp import CLOSE_CMD, CLOSE_MEAS, OPEN_CMD
 from rhino_bt.sim.world import TIMESTEP, build_world
 
 SUBSTEPS = 17
@@ -97,3 +97,37 @@ def test_pick_engages_on_contact_releases_on_open_and_never_teleports(kinematics
     assert released
     assert "can" not in world.held_by
     assert world.object_pos("can")[2] < lifted - 0.02
+
+
+def test_extended_fingers_push_what_they_touch_and_grasp_nothing() -> None:
+    # a V-sign (index and middle extended, ring and pinky curled) brushing the sponge took it
+    # and carried it through three motions; a finger that is straight holds nothing
+    world = build_world("dining", seed=0)
+    hand = H1.groups["right_hand"].slice
+    v_sign = np.array([1.0, 0.5, 0.0, 0.0, 1.6, 1.6])
+    q = world.robot_q()
+    q[hand] = v_sign
+    world.set_robot_q(q)
+    index = world.data.xpos[world.model.body("R_index_intermediate").id]
+    ring = world.data.xpos[world.model.body("R_ring_proximal").id]
+    away = (index - ring) / np.linalg.norm(index - ring)
+    world.set_object_pose("sponge", index + 0.015 * away)  # on the index, clear of the curled ring
+    touching = {
+        world.model.body(int(world.model.geom_bodyid[g])).name
+        for c in world.data.contact[: world.data.ncon]
+        for g in (c.geom1, c.geom2)
+    }
+    assert {"R_index_intermediate", "sponge"} <= touching
+    assert not touching & {"R_hand_base_link", "R_thumb_distal", "R_ring_intermediate", "R_pinky_intermediate"}
+    cmd, meas = world.grasp.closure("robot_right")
+    assert cmd > CLOSE_CMD and meas > CLOSE_MEAS  # the hand counts as closed
+    assert not world.grasp.touching("robot_right", "sponge")
+    world.grasp.update()
+    assert world.grasp.holding("robot_right") is None  # expected: nothing held
+    # the same contact with the index curling onto the sponge: the weld engages
+    curled = q.copy()
+    curled[hand] = HAND_CLOSED
+    world.set_ctrl(curled)
+    assert world.grasp.touching("robot_right", "sponge")
+    world.grasp.update()
+    assert world.grasp.holding("robot_right") == "sponge"  # expected: held

@@ -163,3 +163,66 @@ def test_a_motion_started_over_the_table_first_lifts_the_hand_then_draws_it_back
     assert back > 0, "the hand never left the table"
     assert palm[:back, 2].max() >= TRANSIT_Z - 0.03  # it rose before it came back
     assert palm[: max(1, back // 3), 0].min() > 0.3  # and rose where it was, not swinging back
+
+
+def _tilt_deg(quat: np.ndarray) -> float:
+    """How far an object's z axis is turned from up (degrees)."""
+    x, y = quat[1], quat[2]
+    return float(np.degrees(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_cheers_brings_the_held_can_to_the_bottle_upright(seed: int) -> None:
+    # a palm-only solve leaves the hand's turn free: reaching for a bottle still far away (the
+    # person raises it at 9 s), the can turned 116 degrees, and was put down lying
+    from rhino_bt.robots.kinematics import H1Kinematics
+    from rhino_bt.sim.experts import ExpertPolicies
+    from rhino_bt.sim.experts.motions import motion_expert
+    from rhino_bt.sim.experts.setup import _scenario
+    from rhino_bt.sim.human import LeaderHuman, Person
+    from rhino_bt.sim.world import build_world
+
+    person = Person.sample(seed)
+    world = build_world("dining", seed=seed, person=person)
+    kinematics = H1Kinematics()
+    human = LeaderHuman(world.model, world.data, person, [IntentionEvent(9.0, "cheers", 6.0)], "dining")
+    human.step(0.0)
+
+    def observe(t: float) -> PolicyInput:
+        return PolicyInput(Observation(t, RobotState(world.robot_q(), world.robot_dq()), None), t, {})
+
+    def run(policy: object, t: float, until: float, after=None) -> float:  # type: ignore[no-untyped-def]
+        while t < until:
+            out = policy.step(observe(t))  # type: ignore[attr-defined]
+            world.set_ctrl(out.q)
+            world.step(17)
+            t += 17 * 0.002
+            human.step(t)
+            if after is not None:
+                after(t)
+            if out.progress is not None and out.progress >= 1.0:
+                break
+        return t
+
+    pick = ExpertPolicies(world, kinematics, PROFILE).policy_for(_scenario("dining").skills["pick_can"])
+    pick.reset(None, observe(0.0).observation, world.robot_q())  # type: ignore[arg-type]
+    t = run(pick, 0.0, 9.0)
+    assert world.held_by.get("can") == "robot_right"
+    start_tilt = _tilt_deg(world.object_quat("can"))
+    cheers = motion_expert("cheers", world, kinematics, PROFILE, human)
+    cheers.reset(None, observe(t).observation, world.robot_q())  # type: ignore[arg-type]
+    bottle = world.model.geom("human_bottle").id
+    tilts: list[float] = []
+    gaps: list[float] = []
+
+    def record(now: float) -> None:
+        tilts.append(_tilt_deg(world.object_quat("can")))
+        if now > 12.0:
+            gaps.append(float(np.linalg.norm(world.palm_pos("right") - world.data.geom_xpos[bottle])))
+
+    run(cheers, t, 14.0, record)
+    assert world.grasp is not None and world.grasp.holding("robot_right") == "can"
+    # the hand's 5 joints cannot keep it quite upright at the bottle (about 45 degrees at most);
+    # past 90 it is put down lying
+    assert max(tilts) < 60.0, f"the can turned to {max(tilts):.0f} degrees (from {start_tilt:.0f})"
+    assert gaps and max(gaps) < 0.15, f"can hand to bottle up to {max(gaps):.3f} m"

@@ -13,7 +13,9 @@ constraint**, named as such and engaged only by physical conditions:
 
   * a **robot** weld engages when that hand's fingers are commanded closed past
     :data:`CLOSE_CMD` and have closed past :data:`CLOSE_MEAS` (measured), *and* a geom of
-    that hand touches one of the object's geoms (a MuJoCo contact). The weld's relative pose
+    that hand touches one of the object's geoms (a MuJoCo contact): the palm, the thumb, or a
+    finger commanded curled past :data:`FINGER_CURLED_CMD` (an extended finger, such as the
+    index and middle of a V-sign, pushes what it touches and holds nothing). The weld's relative pose
     is the one at that moment, so the object does not move when it engages. It releases when
     the fingers are commanded open below :data:`OPEN_CMD`. ``world.held_by`` follows. On an
     object a human holds it engages only while the ``LeaderHuman`` holds it out (its
@@ -59,6 +61,8 @@ CLOSE_MEAS = 0.2
 """Mean measured angle of the four fingers (rad) above which they have closed on something."""
 OPEN_CMD = 0.3
 """Mean commanded finger angle (rad) below which a hand opens and releases."""
+FINGER_CURLED_CMD = 0.2
+"""A finger commanded below this angle (rad) is extended: its contacts grasp nothing."""
 HUMAN_TAKE_M = 0.08
 """A human palm this close to an object the robot holds takes it (m)."""
 HANDOVER_RELEASE_S = 0.3
@@ -137,8 +141,10 @@ class GraspConstraints:
             for h, b in HUMAN_HANDS.items()
             if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) >= 0
         }
-        # geom -> robot hand index (0 left, 1 right) or -1; geom -> object index or -1
+        # geom -> robot hand index (0 left, 1 right) or -1; geom -> object index or -1;
+        # geom -> finger index (of _FINGERS) or -1 (the palm, the thumb, not a hand)
         self._geom_hand = np.full(m.ngeom, -1, dtype=int)
+        self._geom_finger = np.full(m.ngeom, -1, dtype=int)
         self._geom_obj = np.full(m.ngeom, -1, dtype=int)
         for k, holder in enumerate(ROBOT_HANDS):
             root = self.hand_body[holder]
@@ -148,6 +154,10 @@ class GraspConstraints:
                     b = int(m.body_parentid[b])
                 if b == root:
                     self._geom_hand[g] = k
+                    body = m.body(int(m.geom_bodyid[g])).name
+                    for i, finger in enumerate(_FINGERS):
+                        if body.startswith(f"{'LR'[k]}_{finger.split('_')[0]}_"):
+                            self._geom_finger[g] = i
         for k, obj in enumerate(self.objects):
             bid = world.objects[obj].body_id
             self._geom_obj[np.asarray(m.geom_bodyid) == bid] = k
@@ -182,7 +192,8 @@ class GraspConstraints:
         return float(np.mean(d.ctrl[self._finger_ctrl[holder]])), float(np.mean(d.qpos[self._finger_qpos[holder]]))
 
     def touching(self, holder: str, obj: str) -> bool:
-        """Whether a geom of the robot hand ``holder`` is in contact with ``obj``."""
+        """Whether the robot hand ``holder`` is in contact with ``obj`` with its palm, its thumb
+        or a curled finger (one commanded past :data:`FINGER_CURLED_CMD`)."""
         d = self.world.data
         n = d.ncon
         if n == 0 or obj not in self.objects:
@@ -193,7 +204,12 @@ class GraspConstraints:
         h1, h2 = self._geom_hand[g[:, 0]], self._geom_hand[g[:, 1]]
         o1, o2 = self._geom_obj[g[:, 0]], self._geom_obj[g[:, 1]]
         hit = ((h1 == k) & (o2 == o)) | ((h2 == k) & (o1 == o))
-        return bool(np.any(hit & (d.contact.dist[:n] <= 1e-3)))
+        hit &= d.contact.dist[:n] <= 1e-3
+        if not np.any(hit):
+            return False
+        extended = np.append(d.ctrl[self._finger_ctrl[holder]] < FINGER_CURLED_CMD, False)  # [-1]: no finger
+        finger = np.where(h1 == k, self._geom_finger[g[:, 0]], self._geom_finger[g[:, 1]])
+        return bool(np.any(hit & ~extended[finger]))
 
     def human_palm(self, holder: str) -> np.ndarray | None:
         """World point of a human hand's palm (between wrist and middle fingertip), or None."""

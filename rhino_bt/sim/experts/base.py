@@ -35,6 +35,7 @@ from rhino_bt.policies.base import PolicyInput, PolicyOutput
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import EMPTY, Skill
+from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP
 from rhino_bt.sim.standin import look_at, solve_reach
 from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
 from rhino_bt.sim.world import World
@@ -48,6 +49,7 @@ HAND_CLOSED = np.array([1.1, 0.5, 1.6, 1.6, 1.6, 1.6])
 HAND_PINCH = np.array([1.1, 0.45, 1.3, 1.3, 0.3, 0.3])
 """Finger targets for a thin object (thumb and two fingers)."""
 HAND_OPEN = np.zeros(6)
+_UP = np.array([0.0, 0.0, 1.0])
 RAISE_Z = 1.12
 """A hand below this height (m, world) is lifted over the table edge first."""
 TRANSIT_Z = 1.24
@@ -70,6 +72,8 @@ HAND_POINT_FRAMES = ("palm", "index_intermediate", "middle_intermediate", "pinky
 RETRACT_X = 0.12
 """A low hand further forward than this (m, world x; the table's front edge is at 0.2) is drawn
 back behind the edge before it rises (:meth:`ScriptedExpert.raise_phases`)."""
+TABLE_EDGE_X = TABLE_CENTRE[0] - TABLE_HALF[0]
+"""The table's front edge (m, world x)."""
 TORSO_HALF_Y = 0.12
 """Half the width of the torso's front (m, world y): what a held object beside it cannot touch."""
 HELD_LEVEL = 0.3
@@ -371,9 +375,7 @@ class ScriptedExpert:
             q = self.reach(q, side, np.array([palm[0] - 0.03, palm[1], TRANSIT_Z]))
             yield Phase(f"rise_{side}", q, min_s=0.5, speed=0.2)
 
-    def palm_line(
-        self, q: np.ndarray, side: str, goal: np.ndarray, name: str, step_m: float = 0.06
-    ) -> Iterator[Phase]:
+    def palm_line(self, q: np.ndarray, side: str, goal: np.ndarray, name: str, step_m: float = 0.06) -> Iterator[Phase]:
         """Phases that take the ``side`` palm along the straight line to the world ``goal``, in
         steps of about ``step_m`` (each solved from the last, so the arm follows the line where
         one joint-space move would swing out; the move's first and last steps are slower)."""
@@ -407,8 +409,13 @@ class ScriptedExpert:
         if float(np.abs(best[sl] - q[sl]).max()) <= BRANCH_STEP_RAD:
             return best
         target = np.asarray(point, dtype=float) - self.pelvis
-        cands = [best, *(solve_reach(self.kinematics, self.profile, q0, side, target, iterations=120)
-                         for q0 in seed_poses(self.profile, q, side))]
+        cands = [
+            best,
+            *(
+                solve_reach(self.kinematics, self.profile, q0, side, target, iterations=120)
+                for q0 in seed_poses(self.profile, q, side)
+            ),
+        ]
         good = [c for c in cands if float(np.linalg.norm(self.palm_of(c, side) - point)) <= 2 * IK_TOL_M]
         good.sort(key=lambda c: float(np.linalg.norm(c[sl] - q[sl])))
         boxes = self.object_boxes(SWEEP_MARGIN_M + BRANCH_SAG_M)
@@ -489,6 +496,12 @@ class ScriptedExpert:
         object no hand holds, apart from the ``allowed`` ones (what the hand goes to)."""
         points = self.hand_points(q, side, forearm=True)
         return not any(inside(points, lo, hi) for name, lo, hi in self.object_boxes(margin) if name not in allowed)
+
+    def table_slab(self, margin: float = SWEEP_MARGIN_M) -> tuple[str, np.ndarray, np.ndarray]:
+        """The table top as a box (world, :meth:`object_boxes`' form) grown by ``margin``."""
+        lo = np.array([TABLE_EDGE_X, TABLE_CENTRE[1] - TABLE_HALF[1], TABLE_TOP - 2 * TABLE_HALF[2]]) - margin
+        hi = np.array([TABLE_CENTRE[0] + TABLE_HALF[0], TABLE_CENTRE[1] + TABLE_HALF[1], TABLE_TOP]) + margin
+        return "table", lo, hi
 
     def line_hits(
         self,
@@ -675,6 +688,28 @@ class ScriptedExpert:
                     q = phase.target
                     yield phase
 
+    def lower_phases(self, q: np.ndarray, target: np.ndarray, sides: tuple[str, ...], name: str) -> Iterator[Phase]:
+        """Before the joint-space move from ``q`` down to the hanging ``target`` (idle's rest, a
+        withdraw's start pose): a ``side`` hand whose move would pass through the table top's front
+        (the hand or forearm inside :meth:`table_slab`) first goes down along a line behind the
+        edge to the target's palm (``<name>_<side>_<i>``). A tucked arm on another inverse
+        kinematics branch than the hanging one swings its hand forward on that move, onto the
+        table top and into what stands at its edge."""
+        slab = [self.table_slab()]
+        for side in sides:
+            if not self.line_hits(q, self.arm_from(q, side, target), side, slab, ends=True, forearm=True):
+                continue
+            log.info(
+                "%s: the way down to the %s arm's hanging pose would cross the table's edge: down behind it",
+                self.skill_name,
+                side,
+            )
+            palm = self.palm_of(target, side)
+            point = np.array([min(float(palm[0]), RETRACT_X - 0.07), palm[1], palm[2]])
+            for phase in self.palm_line(q, side, point, f"{name}_{side}"):
+                q = phase.target
+                yield phase
+
     def withdraw_phases(self, reaction: Reaction) -> list[Phase]:
         """A ``withdraw`` reaction's way back to the start pose, the hand(s) open (or as they are,
         without ``open_hand``): first the :meth:`clearance_phases` (one joint-space move from a
@@ -685,12 +720,13 @@ class ScriptedExpert:
             sl = self.profile.groups[f"{side}_hand"].slice
             hands[sl] = HAND_OPEN if reaction.open_hand else self._cmd[sl]
         phases = list(self.clearance_phases(hands, self.arms))
-        for phase in phases:
-            phase.name = f"withdraw_{phase.name}"
         target = self.start_pose.copy()
         for side in self.arms:
             sl = self.profile.groups[f"{side}_hand"].slice
             target[sl] = hands[sl]
+        phases += self.lower_phases(phases[-1].target if phases else hands, target, self.arms, "lower")
+        for phase in phases:
+            phase.name = f"withdraw_{phase.name}"
         phases.append(Phase(f"withdraw:{reaction.name}", target, min_s=0.6, speed=0.3))
         return phases
 
@@ -846,6 +882,7 @@ class ClearingIdle(TableClearance):
                 for group in (f"{side}_arm", f"{side}_hand"):
                     sl = self.profile.groups[group].slice
                     rest[sl] = self._cmd[sl]
+        yield from self.lower_phases(self._cmd.copy(), rest, self.arms, "lower")
         yield Phase("rest", rest, min_s=0.6, speed=0.3, until=lambda: False, wait_s=math.inf)
 
     def step(self, inputs: PolicyInput) -> PolicyOutput:
@@ -881,6 +918,7 @@ def carry_reach(
     target: np.ndarray,
     *,
     level: float = 0.0,
+    upright: bool = False,
     iterations: int = 60,
 ) -> np.ndarray:
     """``q`` with the ``side`` arm solved to bring the held object ``name``'s centre to the world ``target``.
@@ -889,7 +927,10 @@ def carry_reach(
     this solves for the object's point itself: position-only inverse kinematics on the palm
     first (:meth:`ScriptedExpert.reach`), then damped least squares on the arm's five joints
     (numerical Jacobian of the forward kinematics) for the object's centre, and, with ``level``
-    > 0, for its z axis to point up (weight ``level`` m per unit of the axis' tilt).
+    > 0, for its z axis to point up (weight ``level`` m per unit of the axis' tilt: its
+    horizontal part, which is also small for an object upside down). With ``upright`` the
+    whole axis counts against up, so an object turned past 90 degrees is brought back up rather
+    than over (a held can; the plate, carried near level, keeps the tilt term).
     """
     prof = expert.profile
     rot, rel, zrel = _held_in_palm(expert, side, name)
@@ -902,7 +943,8 @@ def carry_reach(
         pos = f[:3, 3] + expert.pelvis + f[:3, :3] @ rel
         res = pos - goal
         if level > 0.0:
-            res = np.concatenate([res, level * (f[:3, :3] @ zrel)[:2]])
+            axis = f[:3, :3] @ zrel
+            res = np.concatenate([res, level * (axis - _UP if upright else axis[:2])])
         out: np.ndarray = res
         return out
 

@@ -20,6 +20,7 @@ plate level) instead of the palm.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterator
 
 import numpy as np
@@ -42,6 +43,7 @@ from rhino_bt.sim.experts.manipulation import PlaceExpert, human_hand_points
 from rhino_bt.sim.success import STACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
+log = logging.getLogger(__name__)
 
 
 class PickPlateFromTable(ScriptedExpert):
@@ -87,9 +89,7 @@ class PickPlateFromTable(ScriptedExpert):
         # the right hand steadies the rim, open: closed, it would grab whatever else it touches
         # (the can beside the plate, in some layouts)
         q = self.hand(q, "left", HAND_CLOSED)
-        yield Phase(
-            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8, early=True
-        )
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8, early=True)
         for side in ("left", "right"):
             q = self.reach(q, side, self.world.palm_pos(side) + _UP * 0.12)
         yield Phase("lift", q, min_s=1.0, speed=0.12)
@@ -130,16 +130,18 @@ class GetPlateFromHuman(ScriptedExpert):
         # rim, and this side keeps the robot 0.18 m from the human's hand points (0.155 m on the
         # midline side), outside the safety distance
         grip = np.array([p[0], p[1] + self.rim_in, top + self.press_z])
-        q = self.reach(q, "left", grip + np.array([-0.05, 0.04, 0.10]))
+        # solved from the raise pose, not from where idle or the last skill left the arm (a tuck
+        # on another branch): position alone leaves the hand's turn free, and a hand turned
+        # otherwise closed its fingers through the plate
+        above = self.reach(self.canonical_raise(q, "left"), "left", grip + np.array([-0.05, 0.04, 0.10]))
+        q = self.arm_from(q, "left", above)
         yield Phase("above", q, min_s=0.8)
         q = self.reach(q, "left", grip + _UP * 0.03)
         yield Phase("over", q, min_s=0.6, speed=0.12)
         q = self.reach(q, "left", grip)
         yield Phase("down", q, min_s=0.5, speed=0.08)
         q = self.hand(q, "left", HAND_CLOSED)
-        yield Phase(
-            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=1.0, early=True
-        )
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=1.0, early=True)
         yield Phase(
             "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("plate") == "robot_left", wait_s=1.5
         )
@@ -230,6 +232,8 @@ PLATE_RADIUS = 0.11
 """The plate's radius (m; rhino_bt.sim.world)."""
 PLATE_HALF_H = 0.008
 """The plate's half thickness (m)."""
+SLIDE_CLEAR_M = 0.02
+"""How far outside the plate's rim the fingers slide before the hand rises (m)."""
 TOUCH_M = 0.04
 """A human hand site this close to the plate's top face touches the plate (m)."""
 CLEAR_M = 0.07
@@ -325,8 +329,35 @@ class PlacePlateToStack(PlaceExpert):
         yield Phase("down", q, min_s=0.8, speed=0.08)
         q = self.hand(q, side, HAND_OPEN)
         yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)
+        for phase in self.slide_out_phases(q):
+            q = phase.target
+            yield phase
         q = self.reach(q, side, self.world.palm_pos(side) + np.array([-0.05, 0.0, 0.10]))
         yield Phase("up", q, min_s=0.6, until=self.success, wait_s=1.5)
+
+    def slide_out_phases(self, q: np.ndarray) -> Iterator[Phase]:
+        """After the release: fingers that reach under the plate (a plate held turned in the hand
+        came to rest on them) would lift it off the stack again on the way up, so the hand first
+        slides out level, away from the plate's centre, until every finger is
+        :data:`SLIDE_CLEAR_M` outside its rim (``slide_out_<i>``); no phases otherwise."""
+        side, plate = self.side, self.obj("plate")
+        fingers = self.hand_points(q, side)[1:]
+        rel = fingers[:, :2] - plate[:2]
+        under = (np.linalg.norm(rel, axis=1) < PLATE_RADIUS) & (fingers[:, 2] < plate[2])
+        if not np.any(under):
+            return
+        palm = self.palm_of(q, side)
+        out = palm[:2] - plate[:2]
+        out /= max(float(np.linalg.norm(out)), 1e-6)
+        shift = PLATE_RADIUS + SLIDE_CLEAR_M - float(np.min(rel[under] @ out))
+        log.info(
+            "%s: %d fingers under the plate after the release: slide out %.0f mm",
+            self.skill_name,
+            int(under.sum()),
+            1000 * shift,
+        )
+        goal = palm + np.array([out[0], out[1], 0.0]) * shift
+        yield from self.palm_line(q, side, goal, "slide_out", 0.03)
 
 
 class BrushWithSponge(ScriptedExpert):

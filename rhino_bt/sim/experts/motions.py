@@ -46,7 +46,7 @@ from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill
-from rhino_bt.sim.experts.base import Phase, TableClearance
+from rhino_bt.sim.experts.base import HELD_LEVEL, Phase, ScriptedExpert, TableClearance, carried_centre, carry_reach
 from rhino_bt.sim.layout import TABLE_TOP
 from rhino_bt.sim.standin import look_at, solve_reach
 from rhino_bt.sim.world import World
@@ -94,6 +94,9 @@ scenarios' safety ``threshold_m`` (0.10) with room for the human's shaking and t
 SHAKE_PASSES = 3
 """Corrections of the handshake's hold-back per tick (the IK's wrist is checked after each)."""
 
+CHEERS_CARRY_REACH_M = 0.45
+"""With the can in hand, cheers holds the palm at most this far from the shoulder (m): an arm
+stretched further to the bottle has no turn left to keep the can upright."""
 CHEERS_SHORT_M = 0.06
 """The can hand stops this far short of the bottle (toward the robot)."""
 
@@ -243,6 +246,9 @@ class MotionExpert:
         self._freq = WAVE_DEFAULT_HZ
         self.human_freq: float | None = None
         """The wave's latest estimate of the human's frequency (Hz), for logs and tests."""
+        self.carrier: ScriptedExpert | None = None
+        """An expert on the same world whose carrying solve (``carry_reach``) keeps what a moving
+        hand holds upright (cheers with the can); None: the palm alone is solved."""
 
     # ------------------------------------------------------------------ protocol
 
@@ -401,7 +407,25 @@ class MotionExpert:
             return self._look(q, None)
         target = bottle.copy()
         target[0] -= CHEERS_SHORT_M
-        q = self._reach(q, "right", target)
+        held = self.world.grasp.holding("robot_right") if self.world.grasp is not None else None
+        if held is not None and self.carrier is not None and self._ready:
+            # the held can raised to the bottle upright: the palm's turn is free in a
+            # position-only solve, and the can came to the bottle lying on its side
+            seed = q.copy()
+            arm = self.profile.arm_group("right").slice
+            seed[arm] = self._q[arm]
+            shoulder = self.kinematics.key_points(seed)[_RIGHT_SHOULDER]
+            reach = target - shoulder
+            far = float(np.linalg.norm(reach))
+            if far > CHEERS_CARRY_REACH_M:  # a stretched arm has no turn left to keep the can up
+                target = shoulder + reach * (CHEERS_CARRY_REACH_M / far)
+            palm = self.kinematics.link_frames(seed)["right_palm"][:3, 3]
+            offset = carried_centre(self.carrier, seed, "right", held) - self.view.pelvis - palm
+            goal = target + offset + self.view.pelvis
+            goal[2] = max(float(goal[2]), self._table_z + CLEAR_M + float(self.view.pelvis[2]))
+            q = carry_reach(self.carrier, seed, "right", held, goal, level=HELD_LEVEL, upright=True, iterations=20)
+        else:
+            q = self._reach(q, "right", target)
         return self._look(q, bottle)
 
     def _take_photo(self, points: np.ndarray | None, tau: float, dt: float) -> np.ndarray:
@@ -447,7 +471,9 @@ def motion_expert(
         KeyError: for a skill that is not a motion.
     """
     motion = MotionExpert(skill, world, kinematics, profile, human)
-    return ClearedMotion(motion, _MotionClearance(world, kinematics, profile, skill, human))
+    clearance = _MotionClearance(world, kinematics, profile, skill, human)
+    motion.carrier = clearance
+    return ClearedMotion(motion, clearance)
 
 
 MOTION_ARMS: dict[str, tuple[str, ...]] = {
