@@ -54,7 +54,6 @@ from rhino_bt.nodes.planner import PlannerState, Request, Role, SkillRun, Unwind
 from rhino_bt.nodes.safety import KeyPoints, SafetyMonitor, SafetyReport, robot_points
 from rhino_bt.occupancy import OccupancyGraph, State
 from rhino_bt.policies.base import Policy, PolicyFactory, PolicyFailure, PolicyInput
-from rhino_bt.policies.standin import ReturnToStartPolicy
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import (
@@ -269,8 +268,7 @@ class AlgorithmOneMachine:
             self._step.restore = origin
         else:
             policy = self._returns[skill.name]
-            if isinstance(policy, ReturnToStartPolicy):
-                policy.goal = start_pose
+            policy.set_goal(start_pose)
             self._start(skill, Role.RETURN_TO_START, policy, RETURN_SUCCESS, observation)
         self.mode = Mode.UNDOING
 

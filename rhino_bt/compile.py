@@ -148,13 +148,15 @@ class _Builder:
                 label=f"{reverse.name} (reverse)",
             )
             label = f"undo: {reverse.name}"
+            returns = None
         else:
+            returns = self.policies.return_policy(skill)
             undo = SkillLeaf(
-                skill, self.policies.return_policy(skill), self.namespace,
+                skill, returns, self.namespace,
                 role=Role.RETURN_TO_START, success=RETURN_SUCCESS, label=f"{skill.name}: return to start",
             )
             label = "undo: return to start"
-        return ReverseSkillInterrupt(leaf, undo, label, self.namespace)
+        return ReverseSkillInterrupt(leaf, undo, label, self.namespace, returns)
 
     def prerequisites(self, target: Skill) -> list[Skill]:
         """Every skill that some plan for ``target`` may insert, in declaration order."""

@@ -27,7 +27,14 @@ from rhino_bt.dsl import parse_scenario
 from rhino_bt.errors import ScenarioError
 from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.occupancy import initial_state
-from rhino_bt.policies.base import LEARNED_POLICY_TYPES, Policy, PolicyFactory, PolicyInput, PolicyOutput
+from rhino_bt.policies.base import (
+    LEARNED_POLICY_TYPES,
+    Policy,
+    PolicyFactory,
+    PolicyInput,
+    PolicyOutput,
+    ReturnPolicy,
+)
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import GROUPS, H1
 from rhino_bt.runtime.clock import SimClock
@@ -101,7 +108,7 @@ class FaultyPolicies:
         policy = self.inner.policy_for(skill)
         return _Faulty(policy, self.fault, self.after_s) if skill.name == self.skill else policy
 
-    def return_policy(self, skill: Skill) -> Policy:
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
         return self.inner.return_policy(skill)
 
 

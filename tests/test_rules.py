@@ -24,8 +24,13 @@ from conftest import (
     timeout_ticks,
 )
 
+from rhino_bt.backends.base import Observation
+from rhino_bt.compile import CompiledTree, compile_tree
 from rhino_bt.nodes.planner import Unserved
+from rhino_bt.policies.base import Policy, PolicyFactory, PolicyInput, PolicyOutput
 from rhino_bt.robots.h1 import GROUPS, idle_pose
+from rhino_bt.runtime.session import run_dry
+from rhino_bt.scenario import Scenario, Skill
 
 STABLE, INTERRUPT, CANCEL, COOLDOWN = 20, 30, 20, 30
 NOMINAL = 3.0
@@ -424,6 +429,59 @@ def test_return_to_start_drives_back_to_the_saved_pose(harness: Harness) -> None
     # occupancy unchanged by the interruption and the return; pick_can's success changes it
     changes = occupancy_changes(r.log)
     assert changes == [(r.run_of("pick_can").end_tick, {"left": "empty", "right": "can"})]
+
+
+class _OwnReturn:
+    """A factory's own return policy (not the stand-in's class): it holds the goal it is told."""
+
+    def __init__(self) -> None:
+        self.goals: list[np.ndarray | None] = []
+
+    def set_goal(self, pose: np.ndarray | None) -> None:
+        self.goals.append(None if pose is None else pose.copy())
+
+    def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
+        self._from = start_pose.copy()
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        goal = self.goals[-1]
+        assert goal is not None
+        done = float(np.abs(inputs.observation.robot.q - goal).max()) < 1e-3
+        return PolicyOutput(goal.copy(), 1.0 if done else 0.5)
+
+
+class _OwnReturns:
+    def __init__(self, inner: PolicyFactory) -> None:
+        self.inner = inner
+        self.made: list[_OwnReturn] = []
+
+    def policy_for(self, skill: Skill) -> Policy:
+        return self.inner.policy_for(skill)
+
+    def return_policy(self, skill: Skill) -> _OwnReturn:
+        self.made.append(_OwnReturn())
+        return self.made[-1]
+
+
+def test_any_factorys_return_policy_is_told_the_saved_pose(harness: Harness) -> None:
+    # the undo's goal went only to the stand-in's ReturnToStartPolicy (an isinstance check): a
+    # factory's own return policy was never told where to go
+    factories: list[_OwnReturns] = []
+
+    def build(scenario: Scenario, policies: PolicyFactory) -> CompiledTree:
+        factories.append(_OwnReturns(policies))
+        return compile_tree(scenario, factories[-1])
+
+    script = harness.script(BASE, "  - {t: 1.0, intention: handing_plate, hold_s: 1.0}\n"
+                                  "  - {t: 2.0, intention: pointing_can, hold_s: 2.0}\n", duration_s=10)
+    summary = run_dry(script, build=build)
+    get = next(r for r in summary.runs if r.skill == "get_plate" and r.role.value != "return_to_start")
+    back = next(r for r in summary.runs if r.role.value == "return_to_start")
+    assert get.result is not None and get.result.value == "interrupted"
+    goals = [g for policy in factories[-1].made for g in policy.goals]
+    assert len(goals) == 1 and goals[0] is not None
+    assert get.start_pose is not None and np.array_equal(goals[0], get.start_pose)  # expected: the saved pose
+    assert back.result is not None and back.result.value == "success"
 
 
 def test_return_to_start_then_idle_reaches_the_saved_pose(harness: Harness) -> None:

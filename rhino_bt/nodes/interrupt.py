@@ -27,7 +27,7 @@ from py_trees.common import Status
 from rhino_bt.nodes import blackboard
 from rhino_bt.nodes.planner import PlannerState, Role, UnwindMode
 from rhino_bt.nodes.skill import SkillLeaf
-from rhino_bt.policies.standin import ReturnToStartPolicy
+from rhino_bt.policies.base import ReturnPolicy
 
 
 class ReverseSkillInterrupt(py_trees.composites.Composite):
@@ -38,12 +38,17 @@ class ReverseSkillInterrupt(py_trees.composites.Composite):
         undo: the reverse skill's leaf, or the return-to-start leaf.
         label: what DOT shows (``undo: place_can``).
         namespace: the tree's blackboard namespace.
+        returns: the return-to-start leaf's policy (it is told the forward run's start pose
+            when the undo starts); None when ``undo`` is a reverse skill.
     """
 
-    def __init__(self, forward: SkillLeaf, undo: SkillLeaf, label: str, namespace: str) -> None:
+    def __init__(
+        self, forward: SkillLeaf, undo: SkillLeaf, label: str, namespace: str, returns: ReturnPolicy | None = None
+    ) -> None:
         super().__init__(label, children=[forward, undo])
         self.forward = forward
         self.undo = undo
+        self.returns = returns
         self.undoing = False
         self.bb = blackboard.Ports(label, namespace, read=(blackboard.PLANNER,))
 
@@ -89,6 +94,6 @@ class ReverseSkillInterrupt(py_trees.composites.Composite):
         origin, start_pose = run.origin, run.start_pose
         self.forward.stop(Status.INVALID)  # records the forward run as interrupted
         self.undo.restore = origin if self.undo.fixed_role is Role.REVERSE else None
-        if isinstance(self.undo.policy, ReturnToStartPolicy):
-            self.undo.policy.goal = start_pose
+        if self.returns is not None:
+            self.returns.set_goal(start_pose)
         self.undoing = True

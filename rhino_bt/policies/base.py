@@ -99,6 +99,18 @@ class Policy(Protocol):
         ...
 
 
+class ReturnPolicy(Policy, Protocol):
+    """The undo of a skill that has no reverse (rule 6): back to the pose saved when it started.
+
+    The interrupt hands it that pose through :meth:`set_goal` before :meth:`Policy.reset`.
+    """
+
+    def set_goal(self, pose: np.ndarray | None) -> None:
+        """Where the return goes: the joints saved when the interrupted skill started (None: none
+        was saved, the return holds the pose it starts from)."""
+        ...
+
+
 class PolicyFactory(Protocol):
     """Makes the policy of each skill when the tree is compiled."""
 
@@ -106,7 +118,7 @@ class PolicyFactory(Protocol):
         """The policy that runs ``skill`` (forward or as a reverse)."""
         ...
 
-    def return_policy(self, skill: Skill) -> Policy:
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
         """The policy that drives back to the pose saved when ``skill`` started."""
         ...
 

@@ -18,7 +18,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from rhino_bt.backends.base import Observation
-from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput
+from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput, ReturnPolicy
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Arm, OutcomeEvent, Skill, SkillResult
 
@@ -118,6 +118,10 @@ class ReturnToStartPolicy:
         self._from = np.zeros(profile.n_joints)
         self._duration = 0.0
 
+    def set_goal(self, pose: np.ndarray | None) -> None:
+        """Return to ``pose`` (the interrupted skill's start pose; None: stay where reset finds the arm)."""
+        self.goal = None if pose is None else np.asarray(pose, dtype=float).copy()
+
     def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
         """Start from the measured pose towards ``goal``."""
         self._from = start_pose.copy()
@@ -156,6 +160,6 @@ class DryPolicies:
             return IdlePolicy(self.profile)
         return TimedStandInPolicy(self.profile, self.outcomes)
 
-    def return_policy(self, skill: Skill) -> Policy:
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
         """The return to the saved start pose."""
         return ReturnToStartPolicy(self.profile)

@@ -19,7 +19,7 @@ from rhino_bt.compile import compile_tree
 from rhino_bt.errors import RhinoError
 from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.occupancy import initial_state
-from rhino_bt.policies.base import Policy, PolicyFactory
+from rhino_bt.policies.base import Policy, PolicyFactory, ReturnPolicy
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.clock import SimClock, WallClock
@@ -260,7 +260,7 @@ class _SuccessChecked:
         policy = self.inner.policy_for(skill)
         return SuccessCheckedPolicy(policy, self.world) if skill.is_manipulation else policy
 
-    def return_policy(self, skill: Skill) -> Policy:
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
         return self.inner.return_policy(skill)
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from rhino_bt.backends.base import Observation
-from rhino_bt.policies.base import Policy
+from rhino_bt.policies.base import Policy, ReturnPolicy
 from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy, TimedStandInPolicy
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
@@ -201,6 +201,6 @@ class SimStandInPolicies:
             return TimedStandInPolicy(self.profile, self.outcomes)
         return ReachStandInPolicy(self.world, self.kinematics, self.profile, self.outcomes)
 
-    def return_policy(self, skill: Skill) -> Policy:
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
         """The return to the saved start pose."""
         return ReturnToStartPolicy(self.profile)

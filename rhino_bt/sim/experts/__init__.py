@@ -24,7 +24,7 @@ from __future__ import annotations
 import logging
 from typing import Any
 
-from rhino_bt.policies.base import Policy
+from rhino_bt.policies.base import Policy, ReturnPolicy
 from rhino_bt.policies.standin import ForcedOutcomes, ReturnToStartPolicy
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
@@ -91,6 +91,6 @@ class ExpertPolicies:
             return ReachStandInPolicy(self.world, self.kinematics, self.profile, self.outcomes)
         return expert(self.world, self.kinematics, self.profile, skill.name, self.human)
 
-    def return_policy(self, skill: Skill) -> Policy:
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
         """The return to the pose saved when ``skill`` started."""
         return ReturnToStartPolicy(self.profile)
