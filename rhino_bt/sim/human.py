@@ -23,7 +23,8 @@ simulation the leader is a kinematic upper body across the table from the robot:
   otherwise the :class:`~rhino_bt.backends.base.HumanObservation` of
   :mod:`rhino_bt.sim.perception`.
 
-Objects the human holds (a stand-in: the next issue replaces it by a grasp constraint):
+Objects the human holds (a stand-in for the person's grip; the robot takes an object from the
+hand through the grasp constraint of :mod:`rhino_bt.sim.grasp`):
 ``attach(name, hand)`` makes an object's free joint follow the hand, resting on the palm, its
 thinnest axis along the palm normal; its velocity is zeroed and its gravity compensated while
 held, and ``release(name)`` hands it back to the physics. A handing gesture (``handing_plate``,

@@ -13,11 +13,9 @@ Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered i
   (``handing_cap``, from ``setup.HUMAN_SCRIPTS``); the right hand comes from above onto the
   crown's rim, closes (the grasp engages; the human lets go), carries the cap level
   (:func:`~rhino_bt.sim.experts.base.carry_reach`) over the hat rack, down onto its top, opens.
-- ``handover_cap`` (:class:`HandoverCap`, not registered): the same grasp on the cap on the
-  rack, lift, hold it out at ``give_at`` until the human's reaching hand takes it, open. It
-  works (10/10 layouts) once its prerequisite settle_cap is run with settle_cap's human part;
-  ``prepare_start`` runs prerequisites with the idle human, so the cap is never offered and the
-  episode is never prepared.
+- ``handover_cap`` (:class:`HandoverCap`): the same grasp on the cap on the rack, lift, hold
+  it out at ``give_at`` until the human's reaching hand takes it, open. Its episodes start
+  after its prerequisite settle_cap (:data:`PREREQUISITES`), played with its human part.
 - ``pick_book`` has its own module, :mod:`rhino_bt.sim.experts.book`.
 """
 
@@ -261,9 +259,7 @@ EXPERTS: dict[str, type[ScriptedExpert]] = {
     "settle_cap": SettleCap,
     "handover_cap": HandoverCap,
 }
-"""Skill -> its expert, for the skills of this module whose expert works. :class:`HandoverCap` is
-not registered yet: its prerequisite settle_cap needs the human's offer, which ``prepare_start``
-does not play (it runs prerequisites with the idle human), so its episodes are never prepared."""
+"""Skill -> its expert, for the skills of this module."""
 
 PREREQUISITES: dict[str, tuple[str, ...]] = {"handover_cap": ("settle_cap",)}
 """Skill -> the forward skills an episode runs (in the physics) before it can start."""
