@@ -365,6 +365,12 @@ class ScriptedExpert:
         hanging = self.arm_from(q, side, self.profile.idle_pose({}))
         return self.reach(hanging, side, self.raise_point(side))
 
+    def reach_from_raise(self, q: np.ndarray, side: str, point: np.ndarray) -> np.ndarray:
+        """``q`` with the ``side`` arm solved toward the world ``point`` from :meth:`canonical_raise`,
+        not from ``q``: position alone leaves the hand's turn free, so a grasp approached from
+        where the last skill left the arm comes out turned otherwise."""
+        return self.arm_from(q, side, self.reach(self.canonical_raise(q, side), side, point))
+
     def transit_phases(self, q: np.ndarray, side: str, goal: np.ndarray) -> Iterator[Phase]:
         """Go straight up to :data:`TRANSIT_Z` before a crossing of the table to the world ``goal``:
         a joint-space move between two low points sags through whatever stands between them (a

@@ -130,11 +130,9 @@ class GetPlateFromHuman(ScriptedExpert):
         # rim, and this side keeps the robot 0.18 m from the human's hand points (0.155 m on the
         # midline side), outside the safety distance
         grip = np.array([p[0], p[1] + self.rim_in, top + self.press_z])
-        # solved from the raise pose, not from where idle or the last skill left the arm (a tuck
-        # on another branch): position alone leaves the hand's turn free, and a hand turned
-        # otherwise closed its fingers through the plate
-        above = self.reach(self.canonical_raise(q, "left"), "left", grip + np.array([-0.05, 0.04, 0.10]))
-        q = self.arm_from(q, "left", above)
+        # from the raise pose, not from where idle or the last skill left the arm (a tuck on
+        # another branch): a hand turned otherwise closed its fingers through the plate
+        q = self.reach_from_raise(q, "left", grip + np.array([-0.05, 0.04, 0.10]))
         yield Phase("above", q, min_s=0.8)
         q = self.reach(q, "left", grip + _UP * 0.03)
         yield Phase("over", q, min_s=0.6, speed=0.12)

@@ -98,7 +98,7 @@ class PickExpert(ScriptedExpert):
             yield phase
         # solved from the raise pose, not from where the last skill or motion left the arm:
         # position alone leaves the hand's turn free, and the grasp below needs it as always
-        q = self.arm_from(q, side, self.reach(self.canonical_raise(q, side), side, g + out + _UP * self.hover_m))
+        q = self.reach_from_raise(q, side, g + out + _UP * self.hover_m)
         yield Phase("above", q, min_s=0.8)
         q = self.reach(q, side, g + out * 0.5 + _UP * 0.01)
         yield Phase("down", q, min_s=0.6, speed=0.15)

@@ -217,13 +217,21 @@ class MotionExpert:
         kinematics: the robot's pinocchio model.
         profile: the robot profile.
         human: the leader human, or None.
+        carrier: an expert on the same world whose carrying solve (``carry_reach``) keeps what a
+            moving hand holds upright (cheers with the can); None: the palm alone is solved.
 
     Raises:
         KeyError: for a skill that is not a motion.
     """
 
     def __init__(
-        self, skill: str, world: World, kinematics: H1Kinematics, profile: RobotProfile, human: object | None = None
+        self,
+        skill: str,
+        world: World,
+        kinematics: H1Kinematics,
+        profile: RobotProfile,
+        human: object | None = None,
+        carrier: ScriptedExpert | None = None,
     ) -> None:
         if skill not in MOTIONS:
             raise KeyError(f"no motion expert for {skill!r}; motions: {', '.join(MOTIONS)}")
@@ -246,9 +254,7 @@ class MotionExpert:
         self._freq = WAVE_DEFAULT_HZ
         self.human_freq: float | None = None
         """The wave's latest estimate of the human's frequency (Hz), for logs and tests."""
-        self.carrier: ScriptedExpert | None = None
-        """An expert on the same world whose carrying solve (``carry_reach``) keeps what a moving
-        hand holds upright (cheers with the can); None: the palm alone is solved."""
+        self.carrier = carrier
 
     # ------------------------------------------------------------------ protocol
 
@@ -470,10 +476,8 @@ def motion_expert(
     Raises:
         KeyError: for a skill that is not a motion.
     """
-    motion = MotionExpert(skill, world, kinematics, profile, human)
     clearance = _MotionClearance(world, kinematics, profile, skill, human)
-    motion.carrier = clearance
-    return ClearedMotion(motion, clearance)
+    return ClearedMotion(MotionExpert(skill, world, kinematics, profile, human, carrier=clearance), clearance)
 
 
 MOTION_ARMS: dict[str, tuple[str, ...]] = {
