@@ -25,7 +25,9 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -35,14 +37,18 @@ import numpy as np
 
 from rhino_bt import dsl
 from rhino_bt.backends.base import Command, Observation
+from rhino_bt.backends.h1_dds.crc import lowcmd_crc
 from rhino_bt.baseline import AlgorithmOneMachine
 from rhino_bt.compile import compile_tree
+from rhino_bt.eval.rig import SimOptions, run_sim
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.nodes.blackboard import TickClock
 from rhino_bt.nodes.planner import PlannerState, SkillRun
 from rhino_bt.nodes.safety import SafetyMonitor, SafetyReport
 from rhino_bt.policies.standin import DryPolicies
+from rhino_bt.robots import h1
 from rhino_bt.robots.h1 import PROFILES
+from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.runtime.loop import Tickable
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
@@ -285,7 +291,6 @@ def supervisor_samples_ns(n: int, seed: int = 0) -> list[int]:
     Returns:
         One duration per decision (ns).
     """
-    from rhino_bt.robots.kinematics import H1Kinematics
 
     profile = PROFILES["h1"]
     kinematics = H1Kinematics()
@@ -491,10 +496,6 @@ def measure_sim(script_path: str, video_seconds: float = 20.0) -> SimSpeed:
     Returns:
         The figures.
     """
-    import tempfile
-
-    from rhino_bt.runtime.session import SimOptions, run_sim
-
     script = dsl.load_script(script_path)
     print("sim: headless run ...", file=sys.stderr, flush=True)
     start = time.perf_counter()
@@ -585,7 +586,7 @@ def measure_dds(samples: int = 500, rate_hz: float = 100.0, timeout_s: float = 0
 
     Each command holds the arms where they are (the profile's kp/kd) and carries its number in
     ``reserve``; the bridge echoes the applied command's ``reserve`` in ``LowState_.reserve``
-    (its convention, :mod:`rhino_bt.sim.bridge`).
+    (its convention, :mod:`rhino_bt.backends.h1_dds.sim_bridge`).
 
     Args:
         samples: how many commands to time.
@@ -598,14 +599,11 @@ def measure_dds(samples: int = 500, rate_hz: float = 100.0, timeout_s: float = 0
     Raises:
         RuntimeError: when the bridge sends no LowState.
     """
-    import subprocess
-
+    # cyclonedds is an optional extra (h1): imported only when bench --dds runs
     from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 
-    from rhino_bt.backends.h1_dds.crc import lowcmd_crc
     from rhino_bt.backends.h1_dds.dds import DdsNode, latest
     from rhino_bt.backends.h1_dds.messages import TOPIC_LOWCMD, TOPIC_LOWSTATE, LowCmd_, LowState_
-    from rhino_bt.robots import h1
 
     bridge = subprocess.Popen(
         [sys.executable, "-m", "rhino_bt.cli", "sim-bridge", "--world", "dining", "--domain",

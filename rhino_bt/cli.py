@@ -15,7 +15,20 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from rhino_bt import dsl
+from rhino_bt.backends.h1_dds import require_cyclonedds
+from rhino_bt.bench import bench_command, bench_dds_command, bench_sim_command
+from rhino_bt.dsl import validate_command
 from rhino_bt.errors import RhinoError, ScenarioError
+from rhino_bt.eval.demos import eval_demos_command
+from rhino_bt.eval.experts import eval_experts_command
+from rhino_bt.eval.rig import SimOptions, run_sim
+from rhino_bt.eval.safety import eval_safety_command
+from rhino_bt.eval.support import require_sim, resolve_scenario
+from rhino_bt.render import render_command
+from rhino_bt.runtime.robot_session import dry_run_h1, run_h1
+from rhino_bt.runtime.session import run_dry, script_for
+from rhino_bt.scenario import Script
 from rhino_bt.worlds import WORLD_NAMES
 
 SCRIPTS_DIR = Path(__file__).resolve().parent.parent / "scenarios" / "scripts"
@@ -343,10 +356,6 @@ def _add_sim_bridge(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _cmd_sim_bridge(args: argparse.Namespace) -> int:
-    from rhino_bt import dsl
-    from rhino_bt.backends.h1_dds import require_cyclonedds
-    from rhino_bt.sim.support import require_sim, resolve_scenario
-
     script = dsl.load_script(args.script) if args.script else None
     scenario = script.scenario if script is not None else None
     if args.scenario:
@@ -362,7 +371,7 @@ def _cmd_sim_bridge(args: argparse.Namespace) -> int:
             print(f"rhino-bt sim-bridge: {source} plays the {scenario.world} world, not {world}", file=sys.stderr)
             return 2
     require_cyclonedds("sim-bridge")
-    from rhino_bt.sim.bridge import make_bridge, serve
+    from rhino_bt.backends.h1_dds.sim_bridge import make_bridge, serve  # needs cyclonedds (the h1 extra)
 
     bridge = make_bridge(
         world, domain=args.domain, iface=args.iface, script=script, layout=args.layout, person_seed=args.person
@@ -394,25 +403,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from rhino_bt.dsl import validate_command
-
     return validate_command(list(args.files), sys.stdout, sys.stderr)
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from rhino_bt.render import render_command
-
     status: int = render_command(args)
     return status
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from rhino_bt.bench import bench_command, bench_sim_command
-
     if args.dds:
-        from rhino_bt.backends.h1_dds import require_cyclonedds
-        from rhino_bt.bench import bench_dds_command
-
         require_cyclonedds("bench --dds")
         return bench_dds_command(args)
     status: int = bench_sim_command(args) if args.sim else bench_command(args)
@@ -430,8 +430,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         print(f"rhino-bt eval {args.what}: --perturb takes one seed here (rerun for each)", file=sys.stderr)
         return 2
     if args.what == "safety":
-        from rhino_bt.sim.eval_safety import eval_safety_command
-
         if args.episodes < 1:
             print("rhino-bt eval safety: --episodes must be at least 1", file=sys.stderr)
             return 2
@@ -441,7 +439,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         return eval_safety_command(
             args.scenario, episodes=args.episodes, json_path=args.json, plot_path=args.plot, perturb=perturbs[0]
         )
-    from rhino_bt.sim.evaluate import eval_experts_command
 
     layouts = 40 if args.layouts is None else args.layouts
     people = 1 if args.people is None else args.people
@@ -460,8 +457,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval_demos(args: argparse.Namespace) -> int:
-    from rhino_bt.sim.eval_demos import eval_demos_command
-
     if args.script:
         script = Path(args.script)
     elif args.scenario:
@@ -489,10 +484,6 @@ def _cmd_eval_demos(args: argparse.Namespace) -> int:
 
 
 def _cmd_tick(args: argparse.Namespace) -> int:
-    from rhino_bt import dsl
-    from rhino_bt.runtime.session import run_dry, script_for
-    from rhino_bt.scenario import Script
-
     if not args.robot and (args.iface or args.dry_run):
         print("rhino-bt tick: --iface and --dry-run go with --robot h1", file=sys.stderr)
         return 2
@@ -501,12 +492,8 @@ def _cmd_tick(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     if args.robot:
-        from rhino_bt.backends.h1_dds import require_cyclonedds
-
         require_cyclonedds("tick --robot h1")
     if args.robot and args.dry_run:
-        from rhino_bt.runtime.robot_session import dry_run_h1
-
         dry_run_h1(args.domain, args.iface, sys.stdout)
         return 0
     sim_only = args.video or args.viewer or args.ood or args.person is not None or args.layout or args.perturb
@@ -523,8 +510,6 @@ def _cmd_tick(args: argparse.Namespace) -> int:
     else:
         script = script_for(loaded, args.seconds or 30.0)
     if args.sim:
-        from rhino_bt.runtime.session import SimOptions, run_sim
-
         options = SimOptions(
             layout=args.layout, person=args.person, ood=args.ood, video=args.video,
             realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies,
@@ -534,8 +519,6 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         if args.video and not args.quiet:
             print(f"video: {args.video}")
     elif args.robot:
-        from rhino_bt.runtime.robot_session import run_h1
-
         try:
             summary = run_h1(script, domain=args.domain, iface=args.iface, seconds=args.seconds, log_path=args.log)
         except KeyboardInterrupt:

@@ -45,7 +45,7 @@ from rhino_bt.nodes.safety import KeyPoints, SafetyGuard, SafetyReport, SafetySu
 from rhino_bt.nodes.skill import SkillLeaf
 from rhino_bt.nodes.switch import IntentionSwitch
 from rhino_bt.occupancy import OccupancyGraph
-from rhino_bt.policies.base import LoadsCheckpoints, Policy, PolicyFactory, verify_checkpoints
+from rhino_bt.policies.base import LoadsCheckpoints, Policy, PolicyFactory, ReturnPolicy, verify_checkpoints
 from rhino_bt.scenario import HANDS, IDLE, Condition, OnInterrupt, Scenario, Skill, SuccessSpec
 
 RETURN_SUCCESS = SuccessSpec(threshold=0.999, warmup_s=0.0)
@@ -123,6 +123,19 @@ class CompiledTree:
         return self.root.paused
 
 
+class _OnePolicy:
+    """The factory of a tree with one skill: its policy, and no undo."""
+
+    def __init__(self, policy: Policy) -> None:
+        self.policy = policy
+
+    def policy_for(self, skill: Skill) -> Policy:
+        return self.policy
+
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
+        raise AssertionError(f"a tree of one skill has no undo ({skill.name})")
+
+
 class _Builder:
     def __init__(self, scenario: Scenario, policies: PolicyFactory, namespace: str) -> None:
         self.scenario = scenario
@@ -192,6 +205,10 @@ class _Builder:
         idle_skill = self.scenario.skills[IDLE]
         idle = SkillLeaf(idle_skill, self.policy(idle_skill), self.namespace, role=Role.IDLE)
         react = IntentionSwitch(branches, idle, "react", self.namespace)
+        return self.guarded(react, key_points)
+
+    def guarded(self, react: py_trees.behaviour.Behaviour, key_points: KeyPoints | None) -> CompiledTree:
+        """The safety guard over the task: acceptance of intentions, then ``react``."""
         task = py_trees.composites.Sequence(
             "task", memory=False, children=[AcceptIntention(self.namespace), react]
         )
@@ -225,3 +242,32 @@ def compile_tree(
         verify_checkpoints(scenario, policies.checkpoint_types)
     namespace = blackboard.new_namespace(scenario.id)
     return _Builder(scenario, policies, namespace).build(key_points)
+
+
+def compile_skill_tree(
+    scenario: Scenario, skill: str, policy: Policy, *, key_points: KeyPoints | None = None
+) -> CompiledTree:
+    """The tree of one skill alone, under the same safety guard: the episodes of one skill.
+
+    - The root is :func:`compile_tree`'s: the safety guard, its supervisor and the acceptance of
+      intentions.
+    - The task is the skill's own leaf in the role of the plan's target: it starts on the first
+      tick, whatever the occupancy, and its run (result, progress) is the planner's last run.
+    - No intention branches, no plan, no undo: an episode measures the skill, not the rules.
+
+    Args:
+        scenario: the scenario.
+        skill: the skill's name.
+        policy: the skill's policy.
+        key_points: the robot kinematics for the safety supervisor.
+
+    Returns:
+        The compiled tree.
+
+    Raises:
+        KeyError: when the scenario has no such skill.
+    """
+    spec = scenario.skills[skill]
+    builder = _Builder(scenario, _OnePolicy(policy), blackboard.new_namespace(scenario.id))
+    leaf = SkillLeaf(spec, policy, builder.namespace, role=Role.TARGET)
+    return builder.guarded(leaf, key_points)

@@ -178,10 +178,14 @@ class OccupancyGraph:
 
     Args:
         scenario: the scenario to build the graph of.
+        resolvable_only: edges only for the skills the resolver may insert (the tree's graph);
+            False adds the skills that need the human's part too: how an episode of one skill
+            reaches the skill's start from the initial state.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, *, resolvable_only: bool = True) -> None:
         self.scenario = scenario
+        self.resolvable_only = resolvable_only
         self._plans: dict[tuple[State, tuple[tuple[str, str], ...]], tuple[str, ...] | None] = {}
 
     @cached_property
@@ -191,7 +195,7 @@ class OccupancyGraph:
         for state in sorted(reachable_states(self.scenario)):
             g.add_node(state)
         for state in list(g.nodes):
-            for skill, after in successors(self.scenario, state, resolvable_only=True):
+            for skill, after in successors(self.scenario, state, resolvable_only=self.resolvable_only):
                 g.add_edge(state, after, key=skill.name, skill=skill.name, weight=skill.nominal_s)
         return g
 
@@ -203,11 +207,11 @@ class OccupancyGraph:
             g.add_node(state)
         for state in list(g.nodes):
             if g.out_degree(state) == 0:
-                for skill, after in successors(self.scenario, state, resolvable_only=True):
+                for skill, after in successors(self.scenario, state, resolvable_only=self.resolvable_only):
                     g.add_edge(state, after, key=skill.name, skill=skill.name, weight=skill.nominal_s)
 
     def plan(self, start: State, goal: Condition) -> tuple[str, ...] | None:
-        """The cheapest series of resolvable skills that leads from ``start`` to ``goal``.
+        """The cheapest series of skills (resolvable ones, unless told) that leads from ``start`` to ``goal``.
 
         Args:
             start: the current state.

@@ -239,3 +239,28 @@ def world_script_errors(world: str, events: str) -> str:
     with pytest.raises(ScenarioError) as info:
         world_script(world, events)
     return "\n".join(str(d) for d in info.value.diagnostics)
+
+
+class OnToTheTimeout:
+    """A policy whose progress is hidden, so that its skill runs on to the timeout (what the
+    expert does after it is done is then part of the episode)."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+
+    def reset(self, skill: Any, observation: Observation, start_pose: np.ndarray) -> None:
+        self.inner.reset(skill, observation, start_pose)
+
+    def step(self, inputs: Any) -> Any:
+        out = self.inner.step(inputs)
+        return type(out)(out.q, 0.0, out.phase)
+
+
+def sim_rig(scenario: str, seed: int, ood: bool = False, person: int | None = None) -> Any:
+    """A simulation rig of ``scenario`` as an episode builds it (the human idle, holding nothing)."""
+    from rhino_bt.eval.rig import build_rig
+    from rhino_bt.eval.support import resolve_scenario
+
+    return build_rig(
+        resolve_scenario(scenario), layout=seed, person=seed % 4 if person is None else person, ood=ood, holding={}
+    )

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from rhino_bt.cli import main
+from rhino_bt.eval import experts as evaluate
 from rhino_bt.scenario import Scenario
-from rhino_bt.sim import evaluate
 
 ROOT = Path(__file__).resolve().parent.parent
 WORLDLESS = "scenario: bar\nhands: {right: [cup]}\nskills:\n  pick_cup: {start: {right: empty}, end: {right: cup}}\n"
@@ -29,7 +29,7 @@ def _episode(scenario: Scenario, skill_name: str, **_: object) -> _Done:
 def test_eval_experts_takes_a_scenario_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(evaluate, "_real_episode", lambda: _episode)
+    monkeypatch.setattr(evaluate, "run_episode", _episode)
     target = tmp_path / "e.json"
     argv = ["eval", "experts", "--scenario", str(ROOT / "scenarios" / "office.yaml"), "--layouts", "1"]
     assert main([*argv, "--skill", "pick_book", "--json", str(target)]) == 0
@@ -47,8 +47,7 @@ def test_eval_of_a_scenario_the_simulation_cannot_play_lists_what_it_lacks(
     err = capsys.readouterr().err
     assert err.startswith(f"rhino-bt: error: eval {what} cannot run {path}: the simulation lacks what it needs")
     assert f"{path}: no world" in err
-    assert f"{path}:4:3: skill 'pick_cup': no scripted expert to evaluate" in err
-    assert f"{path}:4:3: skill 'pick_cup': no success check to judge it by" in err
+    assert f"{path}:4:3: skill 'pick_cup': no simulated skill registered" in err
 
 
 @pytest.mark.parametrize("command", [["eval", "experts"], ["eval", "safety"], ["sim-bridge"]])

@@ -11,8 +11,8 @@ import pytest
 
 from rhino_bt import cli
 from rhino_bt.dsl import load_scenario
+from rhino_bt.eval import experts as E
 from rhino_bt.scenario import Scenario
-from rhino_bt.sim import evaluate as E
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -55,7 +55,7 @@ def test_table_rates_and_json(tmp_path: Path) -> None:
 
 def test_cli_default_json_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(E, "_real_episode", lambda: fake_episode)
+    monkeypatch.setattr(E, "run_episode", fake_episode)
     assert cli.main(["eval", "experts", "--scenario", "office", "--layouts", "2", "--ood"]) == 0
     data = json.loads((tmp_path / "runs" / "eval_experts_office_ood.json").read_text())
     assert data["ood"] is True and data["layouts"] == 2 and data["people"] == 1
@@ -68,7 +68,7 @@ def test_cli_help_teaches_by_example(capsys: pytest.CaptureFixture[str]) -> None
 
 
 def test_real_episode_runs_one_layout(tmp_path: Path) -> None:
-    setup = pytest.importorskip("rhino_bt.sim.experts.setup")
+    setup = pytest.importorskip("rhino_bt.eval.episode")
     if not hasattr(setup, "run_episode"):
         pytest.skip("run_episode is not there yet")
     scenario = load_scenario(ROOT / "scenarios" / "dining.yaml")

@@ -15,7 +15,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pytest
 
-from rhino_bt.sim import eval_safety as es
+from rhino_bt.eval import safety as es
 
 
 def _trace(speeds: list[float], period: float = 1 / 30) -> es._Trace:
@@ -92,7 +92,7 @@ def test_the_histogram_png_has_bars(tmp_path: Path) -> None:
 @pytest.fixture(scope="module")
 def dining() -> object:
     from rhino_bt.dsl import load_scenario
-    from rhino_bt.sim.evaluate import scenario_path
+    from rhino_bt.eval.support import scenario_path
 
     return load_scenario(scenario_path("dining"))
 

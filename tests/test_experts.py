@@ -3,16 +3,20 @@ layouts and one out-of-distribution layout; the factory's fallbacks; the reactio
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 from conftest import EXPERT_PERTURBATION
 
+from rhino_bt.eval.episode import run_episode
+from rhino_bt.eval.support import resolve_scenario
+from rhino_bt.policies.experts import ExpertPolicies
+from rhino_bt.policies.experts.base import ClearingIdle, ScriptedExpert
+from rhino_bt.policies.sim_skills import SKILLS
+from rhino_bt.policies.sim_standin import ReachStandInPolicy
 from rhino_bt.policies.standin import ReturnToStartPolicy
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
-from rhino_bt.sim.experts import EXPERTS, ExpertPolicies
-from rhino_bt.sim.experts.base import ClearingIdle, ScriptedExpert
-from rhino_bt.sim.experts.setup import _scenario, run_episode
-from rhino_bt.sim.standin import ReachStandInPolicy
 from rhino_bt.sim.world import build_world
 
 WORKING = {
@@ -30,7 +34,7 @@ CASES = [(skill, sc, seed, False) for skill, sc in WORKING.items() for seed in (
 
 
 def test_working_skills_have_experts() -> None:
-    assert set(WORKING) <= set(EXPERTS)
+    assert set(WORKING) <= set(SKILLS)
 
 
 @pytest.mark.parametrize(("skill", "scenario", "seed", "ood"), CASES)
@@ -54,19 +58,19 @@ def test_expert_sweep(skill: str) -> None:
 
 
 def test_factory_kinds_and_fallback() -> None:
-    sc = _scenario("office")
+    sc = resolve_scenario("office")
     world = build_world("office", seed=0)
     factory = ExpertPolicies(world, H1Kinematics(), H1)
     assert isinstance(factory.policy_for(sc.skills["pick_stamp"]), ScriptedExpert)
     assert isinstance(factory.policy_for(sc.skills["idle"]), ClearingIdle)  # clears the table, then idles
     assert isinstance(factory.return_policy(sc.skills["pick_stamp"]), ReturnToStartPolicy)
-    missing = [name for name, s in sc.skills.items() if s.kind.value == "manipulation" and name not in EXPERTS]
-    for name in missing:
-        assert isinstance(factory.policy_for(sc.skills[name]), ReachStandInPolicy)
+    unregistered = replace(sc.skills["pick_stamp"], name="polish_stamp")  # a skill the simulation cannot do
+    assert unregistered.name not in SKILLS
+    assert isinstance(factory.policy_for(unregistered), ReachStandInPolicy)  # reaches, grasps nothing
 
 
 def test_stamp_paper_has_the_hand_over_paper_reaction() -> None:
-    sc = _scenario("office")
+    sc = resolve_scenario("office")
     world = build_world("office", seed=0)
     expert = ExpertPolicies(world, H1Kinematics(), H1).policy_for(sc.skills["stamp_paper"])
     assert isinstance(expert, ScriptedExpert)
@@ -75,7 +79,7 @@ def test_stamp_paper_has_the_hand_over_paper_reaction() -> None:
 
 
 def test_pick_can_has_the_human_took_can_reaction() -> None:
-    sc = _scenario("dining")
+    sc = resolve_scenario("dining")
     world = build_world("dining", seed=0)
     expert = ExpertPolicies(world, H1Kinematics(), H1).policy_for(sc.skills["pick_can"])
     assert isinstance(expert, ScriptedExpert)
@@ -97,7 +101,7 @@ def test_idle_keeps_a_held_plate_where_the_clearing_left_it() -> None:
 
     kin = H1Kinematics()
     world = build_world("dining", seed=0)
-    sc = _scenario("dining")
+    sc = resolve_scenario("dining")
     idle = ClearingIdle(world, kin, H1, "idle")
     tucked = idle.reach(H1.idle_pose({"left": "plate"}), "left", np.array([0.05, 0.25, 1.17]))
     world.set_robot_q(tucked)
@@ -132,12 +136,12 @@ def test_idle_brings_a_tucked_arm_down_behind_the_table_edge() -> None:
     from rhino_bt.backends.base import Command
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
     from rhino_bt.policies.base import PolicyInput
-    from rhino_bt.sim.experts.base import TABLE_EDGE_X
+    from rhino_bt.policies.experts.base import TABLE_EDGE_X
     from rhino_bt.sim.layout import TABLE_TOP
 
     kin = H1Kinematics()
     world = build_world("dining", seed=0)
-    sc = _scenario("dining")
+    sc = resolve_scenario("dining")
     idle = ClearingIdle(world, kin, H1, "idle")
     tucked = H1.idle_pose({})
     arm = H1.arm_group("right").slice

@@ -1,5 +1,5 @@
-"""pick_book (rhino_bt.sim.experts.book): the left hand's side press takes the book out of the
-shelf through its open front and holds it out until the human (``setup.HUMAN_SCRIPTS``: a
+"""pick_book (rhino_bt.policies.experts.book): the left hand's side press takes the book out of the
+shelf through its open front and holds it out until the human (``its record's ``human````: a
 ``take`` of the book) takes it; on three layouts and one out-of-distribution layout, the book
 moving only with the hand, never jumping; and ``rhino-bt eval experts --skill`` running that
 skill alone."""
@@ -16,13 +16,13 @@ import pytest
 from conftest import EXPERT_PERTURBATION
 
 from rhino_bt import cli
+from rhino_bt.eval import experts as E
+from rhino_bt.eval.episode import run_episode
+from rhino_bt.policies.experts import book as B
+from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.scenario import Scenario, TakeEvent
-from rhino_bt.sim import evaluate as E
-from rhino_bt.sim.experts import EXPERTS
-from rhino_bt.sim.experts import book as B
-from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, run_episode
 from rhino_bt.sim.world import build_world
 
 JUMP_M = 0.04
@@ -30,8 +30,9 @@ JUMP_M = 0.04
 
 
 def test_registered_with_the_humans_take() -> None:
-    assert EXPERTS["pick_book"] is B.PickBook
-    events = HUMAN_SCRIPTS["pick_book"].timeline()
+    record = SKILLS["pick_book"]
+    assert record.expert is B.PickBook and record.human is not None
+    events = record.human.timeline()
     assert [e.obj for e in events if isinstance(e, TakeEvent)] == ["book"]
 
 

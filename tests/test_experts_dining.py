@@ -1,4 +1,4 @@
-"""The dining scenario's scripted experts (rhino_bt.sim.experts.dining): each registered expert
+"""The dining scenario's scripted experts (rhino_bt.policies.experts.dining): each registered expert
 succeeds on three layouts and one out-of-distribution layout; place_plate_to_stack freezes while a
 human hand touches the plate."""
 
@@ -7,18 +7,19 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from conftest import EXPERT_PERTURBATION
+from conftest import EXPERT_PERTURBATION, sim_rig
 
 from rhino_bt.backends.base import Observation, RobotState
+from rhino_bt.eval.episode import prepare_start, prerequisites, run_episode, run_skill
+from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.policies.base import PolicyInput
+from rhino_bt.policies.experts import dining as D
+from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.scenario import DisturbEvent, IntentionEvent
-from rhino_bt.sim.experts import EXPERTS
-from rhino_bt.sim.experts import dining as D
-from rhino_bt.sim.experts.setup import _scenario, drive, prepare_start, run_episode
 from rhino_bt.sim.human import LeaderHuman, Person
-from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World, build_world
 
 WORKING = ("pick_plate_from_table", "place_plate_to_stack", "brush_with_sponge")
@@ -27,10 +28,12 @@ handover_plate, pick_tissue) are tested in tests/test_experts_handover.py."""
 CASES = [(skill, seed, False) for skill in WORKING for seed in (0, 1, 2)] + [(skill, 100, True) for skill in WORKING]
 
 
-def test_registered() -> None:
-    assert set(WORKING) <= set(D.EXPERTS)
-    assert set(WORKING) <= set(EXPERTS)
-    assert D.PREREQUISITES["place_plate_to_stack"] == ("pick_plate_from_table",)
+def test_registered_and_prerequisites_come_from_the_occupancy_graph() -> None:
+    assert set(WORKING) <= {skill.name for skill in D.SKILLS}
+    assert set(WORKING) <= set(SKILLS)
+    sc = resolve_scenario("dining")
+    assert prerequisites(sc, "place_plate_to_stack") == ("pick_plate_from_table",)
+    assert prerequisites(sc, "brush_with_sponge") == ("pick_plate_from_table", "pick_sponge")
 
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
@@ -71,13 +74,8 @@ def test_expert_sweep(skill: str) -> None:
 
 
 def _world_with_human(seed: int = 0) -> tuple[World, LeaderHuman]:
-    person = Person.sample(0)
-    world = build_world("dining", seed=seed, person=person)
-    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
-    human = LeaderHuman(world.model, world.data, person, [], "dining", base_pos=tuple(pelvis))
-    human.step(float(world.data.time))
-    world.grasp.human = human
-    return world, human
+    world = build_world("dining", seed=seed, person=Person.sample(0))
+    return world, LeaderHuman.in_world(world, "dining")
 
 
 def _site(world: World, name: str) -> int:
@@ -114,11 +112,11 @@ def _input(world: World, elapsed: float) -> PolicyInput:
 
 
 def test_place_plate_freezes_while_touched() -> None:
-    world, human = _world_with_human(seed=1)
-    kin = H1Kinematics()
-    assert prepare_start(world, "place_plate_to_stack", kin, human, _scenario("dining"))
+    rig = sim_rig("dining", 1, person=0)
+    assert prepare_start(rig, "place_plate_to_stack")
+    world, human, kin = rig.world, rig.human, rig.kinematics
     expert = D.PlacePlateToStack(world, kin, H1, "place_plate_to_stack", human)
-    skill = _scenario("dining").skills["place_plate_to_stack"]
+    skill = resolve_scenario("dining").skills["place_plate_to_stack"]
     expert.reset(skill, _input(world, 0.0).observation, world.robot_q())
     away = world.data.mocap_pos[human._mocap].copy()
     elapsed, dt = 0.0, 1.0 / 30.0
@@ -175,31 +173,18 @@ def test_place_plate_freezes_on_touch_plate_disturbance() -> None:
 @pytest.mark.parametrize(("seed", "ood"), [(0, False), (101, True)])
 def test_get_plate_from_offering_human(seed: int, ood: bool) -> None:
     """The expert takes the plate a human holds out (handing_plate), with a human built here."""
-    person = Person.sample(seed % 4 if not ood else seed)
-    world = build_world("dining", seed=seed, ood=ood, person=person)
-    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
-    human = LeaderHuman(
-        world.model,
-        world.data,
-        person,
-        [IntentionEvent(0.0, "handing_plate", 4.0)],
-        "dining",
-        base_pos=tuple(pelvis),
-        holding={"plate": "right"},
-        on_hold=world.hold,
-    )
-    human.step(float(world.data.time))
-    world.grasp.human = human
-    skill = _scenario("dining").skills["get_plate_from_human"]
+    rig = sim_rig("dining", seed, ood, person=seed % 4 if not ood else seed)
+    human = rig.play([IntentionEvent(0.0, "handing_plate", 4.0)], {"plate": "right"})
+    world = rig.world
     start = SkillStart.capture(world)
     expert = D.GetPlateFromHuman(world, H1Kinematics(), H1, "get_plate_from_human", human)
-    elapsed, _, timed_out = drive(world, expert, skill, rate_hz=30.0, human=human)
-    assert not timed_out and elapsed < 10.0
-    assert SUCCESS_CHECKS["get_plate_from_human"](world, start)
+    outcome = run_skill(rig, "get_plate_from_human", policy=expert)
+    assert not outcome.timed_out and outcome.time_s < 10.0
+    assert SKILLS["get_plate_from_human"].success(world, start)
     for _ in range(30):  # the human lets go once the robot has held the plate a while
         world.step(16)
         human.step(float(world.data.time))
-    assert SUCCESS_CHECKS["get_plate_from_human"](world, start)
+    assert SKILLS["get_plate_from_human"].success(world, start)
     assert world.holder_of("plate") == "robot_left" and not human.holding
 
 

@@ -1,5 +1,5 @@
-"""The hand-over experts (rhino_bt.sim.experts.dining): get_plate_from_human, handover_plate and
-pick_tissue, each run by ``run_episode`` with the human's part from ``setup.HUMAN_SCRIPTS``,
+"""The hand-over experts (rhino_bt.policies.experts.dining): get_plate_from_human, handover_plate and
+pick_tissue, each run by ``run_episode`` with the human's part from its record (``SimSkill.human``),
 succeed on three layouts and one out-of-distribution layout; get_plate_from_human succeeds only
 once the human has let go of the plate."""
 
@@ -8,27 +8,28 @@ from __future__ import annotations
 import pytest
 from conftest import EXPERT_PERTURBATION
 
+from rhino_bt.eval.episode import prerequisites, run_episode
+from rhino_bt.eval.support import resolve_scenario
+from rhino_bt.policies.experts import dining as D
+from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.scenario import IntentionEvent, TakeEvent
-from rhino_bt.sim.experts import EXPERTS
-from rhino_bt.sim.experts import dining as D
-from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, _scenario, run_episode
 from rhino_bt.sim.human import LeaderHuman, Person
-from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import build_world
 
 HANDOVER = ("get_plate_from_human", "handover_plate", "pick_tissue")
-"""The hand-over skills whose expert works (with the human of HUMAN_SCRIPTS)."""
+"""The hand-over skills whose expert works (with the human's part of their records)."""
 CASES = [(skill, seed, False) for skill in HANDOVER for seed in (0, 1, 2)] + [(skill, 100, True) for skill in HANDOVER]
 
 
-def test_registered() -> None:
-    assert D.EXPERTS["get_plate_from_human"] is D.GetPlateFromHuman
-    assert D.EXPERTS["handover_plate"] is D.HandoverPlate
-    assert D.EXPERTS["pick_tissue"] is D.PickTissue
-    assert set(HANDOVER) <= set(EXPERTS)
-    assert set(HANDOVER) <= set(HUMAN_SCRIPTS)
-    assert D.PREREQUISITES["handover_plate"] == ("pick_plate_from_table",)
-    assert "get_plate_from_human" not in D.PREREQUISITES and "pick_tissue" not in D.PREREQUISITES
+def test_registered_with_the_humans_part_and_their_prerequisites_from_the_graph() -> None:
+    assert SKILLS["get_plate_from_human"].expert is D.GetPlateFromHuman
+    assert SKILLS["handover_plate"].expert is D.HandoverPlate
+    assert SKILLS["pick_tissue"].expert is D.PickTissue
+    assert all(SKILLS[skill].human is not None for skill in HANDOVER)
+    sc = resolve_scenario("dining")
+    assert prerequisites(sc, "handover_plate") == ("pick_plate_from_table",)  # the tree's plan, not the human's
+    assert prerequisites(sc, "get_plate_from_human") == () and prerequisites(sc, "pick_tissue") == ()
 
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
@@ -47,21 +48,10 @@ def test_get_plate_check_needs_the_human_to_let_go() -> None:
     the registry naming the robot's left hand."""
     person = Person.sample(0)
     world = build_world("dining", seed=0, person=person)
-    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
-    human = LeaderHuman(
-        world.model,
-        world.data,
-        person,
-        [IntentionEvent(0.0, "handing_plate", 6.0)],
-        "dining",
-        base_pos=tuple(pelvis),
-        holding={"plate": "right"},
-        on_hold=world.hold,
-    )
-    human.step(float(world.data.time))
-    world.grasp.human = human
+    offer = [IntentionEvent(0.0, "handing_plate", 6.0)]
+    human = LeaderHuman.in_world(world, "dining", offer, holding={"plate": "right"})
     start = SkillStart.capture(world)
-    check = SUCCESS_CHECKS["get_plate_from_human"]
+    check = SKILLS["get_plate_from_human"].success
     assert not check(world, start)
     world.hold("plate", "robot_left")
     assert "plate" in human.holding
@@ -69,10 +59,10 @@ def test_get_plate_check_needs_the_human_to_let_go() -> None:
 
 
 def test_human_scripts_are_valid_for_the_scenario() -> None:
-    sc = _scenario("dining")
+    sc = resolve_scenario("dining")
     for skill in HANDOVER:
-        setup = HUMAN_SCRIPTS[skill]
-        assert skill in sc.skills
+        setup = SKILLS[skill].human
+        assert setup is not None and skill in sc.skills
         objects = build_world("dining", seed=0).objects
         assert all(o in objects for o in setup.holding)
         assert all(e.t >= 0.0 for e in setup.timeline())

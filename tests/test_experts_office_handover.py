@@ -1,40 +1,42 @@
-"""The office hand-over expert settle_cap (rhino_bt.sim.experts.office: the human offers the cap
+"""The office hand-over expert settle_cap (rhino_bt.policies.experts.office: the human offers the cap
 with ``handing_cap``; the right hand takes it and puts it on the hat rack), run by
-``run_episode`` with the human's part from ``setup.HUMAN_SCRIPTS``, succeeds on three layouts
-and one out-of-distribution layout (pick_book has no expert yet)."""
+``run_episode`` with the human's part from its record (``SimSkill.human``), succeeds on three
+layouts and one out-of-distribution layout."""
 
 from __future__ import annotations
 
 import pytest
 from conftest import EXPERT_PERTURBATION
 
+from rhino_bt.eval.episode import prerequisites, run_episode
+from rhino_bt.eval.support import resolve_scenario
+from rhino_bt.policies.experts import office as O
+from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.scenario import TakeEvent
-from rhino_bt.sim.experts import EXPERTS
-from rhino_bt.sim.experts import office as O
-from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, PREREQUISITES, _scenario, run_episode
 from rhino_bt.sim.world import build_world
 
 HANDOVER = ("settle_cap", "handover_cap")
-"""The office hand-over skills whose expert works (with the human of HUMAN_SCRIPTS)."""
+"""The office hand-over skills whose expert works (with the human's part of their records)."""
 CASES = [(skill, seed, False) for skill in HANDOVER for seed in (0, 1, 2)] + [(skill, 100, True) for skill in HANDOVER]
 
 
-def test_registered() -> None:
-    assert O.EXPERTS["settle_cap"] is O.SettleCap
-    assert "pick_book" not in O.EXPERTS
-    assert set(HANDOVER) <= set(EXPERTS)
-    assert set(HANDOVER) <= set(HUMAN_SCRIPTS)
-    assert PREREQUISITES["handover_cap"] == ("settle_cap",)
-    assert "settle_cap" not in PREREQUISITES
-    assert "pick_book" not in O.EXPERTS
+def test_registered_and_handover_cap_starts_after_the_humans_settle_cap() -> None:
+    assert SKILLS["settle_cap"].expert is O.SettleCap
+    assert SKILLS["handover_cap"].expert is O.HandoverCap
+    assert all(SKILLS[skill].human is not None for skill in HANDOVER)
+    sc = resolve_scenario("office")
+    # settle_cap is not resolvable (the human must hand the cap over): the tree never plans it,
+    # but an episode of handover_cap reaches its start through it
+    assert prerequisites(sc, "handover_cap") == ("settle_cap",)
+    assert prerequisites(sc, "settle_cap") == ()
 
 
 def test_human_scripts_are_valid_for_the_scenario() -> None:
-    sc = _scenario("office")
+    sc = resolve_scenario("office")
     objects = build_world("office", seed=0).objects
     for skill in ("settle_cap", "handover_cap"):
-        setup = HUMAN_SCRIPTS[skill]
-        assert skill in sc.skills
+        setup = SKILLS[skill].human
+        assert setup is not None and skill in sc.skills
         assert all(e.obj in objects for e in setup.timeline() if isinstance(e, TakeEvent))
         assert all(e.t >= 0.0 for e in setup.timeline())
         assert set(setup.holding) <= set(objects)

@@ -364,7 +364,7 @@ def _diverging_step(after_s: float) -> Callable[..., None]:
 def test_simulator_divergence_stops_the_run_with_a_clear_error() -> None:
     from rhino_bt.backends.mujoco_sim import SimulationDiverged
     from rhino_bt.dsl import load_script
-    from rhino_bt.runtime.session import run_sim
+    from rhino_bt.eval.rig import run_sim
 
     script = load_script(ROOT / "scenarios" / "scripts" / "dining_demo.yaml")
     with mock.patch("rhino_bt.sim.world.World.step", _diverging_step(1.0)), pytest.raises(SimulationDiverged) as error:

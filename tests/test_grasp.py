@@ -6,14 +6,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rhino_bt.backends.base import Observation, RobotState
+from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.policies.base import PolicyInput
+from rhino_bt.policies.experts import ExpertPolicies
+from rhino_bt.policies.experts.base import HAND_CLOSED, HAND_OPEN
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
-from rhino_bt.sim.experts import ExpertPolicies
-from rhino_bt.sim.experts.base import HAND_CLOSED, HAND_OPEN
-from rhino_bt.sim.experts.setup import _observation, _scenario
 from rhino_bt.sim.grasp import CLOSE_CMD, CLOSE_MEAS, OPEN_CMD
-from rhino_bt.sim.world import TIMESTEP, build_world
+from rhino_bt.sim.world import TIMESTEP, World, build_world
+
+
+def _observation(world: World) -> Observation:
+    return Observation(t=float(world.data.time), robot=RobotState(q=world.robot_q(), dq=world.robot_dq()), human=None)
 
 SUBSTEPS = 17
 MAX_JUMP_M = 0.02
@@ -47,7 +52,7 @@ def test_closed_fingers_in_the_air_grasp_nothing() -> None:
 
 
 def test_pick_engages_on_contact_releases_on_open_and_never_teleports(kinematics: H1Kinematics) -> None:
-    sc = _scenario("dining")
+    sc = resolve_scenario("dining")
     skill = sc.skills["pick_can"]
     world = build_world("dining", seed=1)
     policy = ExpertPolicies(world, kinematics, H1).policy_for(skill)

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from rhino_bt.policies.experts.base import TableClearance
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.scenario import IntentionEvent
-from rhino_bt.sim.experts.base import TableClearance
 from rhino_bt.sim.human import LeaderHuman, Person
 from rhino_bt.sim.world import build_world
 

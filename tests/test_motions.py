@@ -30,9 +30,9 @@ PROFILE = PROFILES["h1"]
 
 def run(skill: str, seed: int, seconds: float = 5.0, root: tuple[float, float] | None = None):  # type: ignore[no-untyped-def]
     import rhino_bt.sim.human as human_module
+    from rhino_bt.policies.experts.motions import motion_expert
     from rhino_bt.robots.kinematics import H1Kinematics
     from rhino_bt.sim import gestures as G
-    from rhino_bt.sim.experts.motions import motion_expert
     from rhino_bt.sim.human import LeaderHuman, Person
     from rhino_bt.sim.world import build_world
 
@@ -81,7 +81,7 @@ def test_commands_within_ranges_and_speed_limits(skill: str) -> None:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_wave_follows_the_human_rhythm(seed: int) -> None:
-    from rhino_bt.sim.experts.motions import estimate_rhythm
+    from rhino_bt.policies.experts.motions import estimate_rhythm
 
     rows, _, _ = run("wave", seed, seconds=5.0)
     t = np.array([r[0] for r in rows])
@@ -139,9 +139,9 @@ def test_cheers_meets_the_bottle(seed: int, root: tuple[float, float] | None) ->
 def test_a_motion_started_over_the_table_first_lifts_the_hand_then_draws_it_back() -> None:
     # wave right after a pick: the right hand low over the table beside the objects; one
     # joint-space move to the wave pose would sweep them, so the hand goes up, then back
+    from rhino_bt.policies.experts.base import TRANSIT_Z, ScriptedExpert
+    from rhino_bt.policies.experts.motions import motion_expert
     from rhino_bt.robots.kinematics import H1Kinematics
-    from rhino_bt.sim.experts.base import TRANSIT_Z, ScriptedExpert
-    from rhino_bt.sim.experts.motions import motion_expert
     from rhino_bt.sim.world import build_world
 
     world = build_world("dining", seed=0)
@@ -175,10 +175,10 @@ def _tilt_deg(quat: np.ndarray) -> float:
 def test_cheers_brings_the_held_can_to_the_bottle_upright(seed: int) -> None:
     # a palm-only solve leaves the hand's turn free: reaching for a bottle still far away (the
     # person raises it at 9 s), the can turned 116 degrees, and was put down lying
+    from rhino_bt.eval.support import resolve_scenario
+    from rhino_bt.policies.experts import ExpertPolicies
+    from rhino_bt.policies.experts.motions import motion_expert
     from rhino_bt.robots.kinematics import H1Kinematics
-    from rhino_bt.sim.experts import ExpertPolicies
-    from rhino_bt.sim.experts.motions import motion_expert
-    from rhino_bt.sim.experts.setup import _scenario
     from rhino_bt.sim.human import LeaderHuman, Person
     from rhino_bt.sim.world import build_world
 
@@ -204,7 +204,7 @@ def test_cheers_brings_the_held_can_to_the_bottle_upright(seed: int) -> None:
                 break
         return t
 
-    pick = ExpertPolicies(world, kinematics, PROFILE).policy_for(_scenario("dining").skills["pick_can"])
+    pick = ExpertPolicies(world, kinematics, PROFILE).policy_for(resolve_scenario("dining").skills["pick_can"])
     pick.reset(None, observe(0.0).observation, world.robot_q())  # type: ignore[arg-type]
     t = run(pick, 0.0, 9.0)
     assert world.held_by.get("can") == "robot_right"

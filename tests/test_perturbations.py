@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from rhino_bt.cli import build_parser, main
+from rhino_bt.eval.demos import eval_demos_command
 from rhino_bt.robots import h1
 from rhino_bt.scenario import HandNearEvent, IntentionEvent
-from rhino_bt.sim.eval_demos import eval_demos_command
 from rhino_bt.sim.human import Person
 from rhino_bt.sim.layout import sample_layout
 from rhino_bt.sim.perturb import NO_PERTURBATION, Perturbation, PerturbationRanges

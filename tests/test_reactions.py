@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from rhino_bt.eval.episode import EpisodeResult, run_episode
 from rhino_bt.scenario import DisturbEvent
-from rhino_bt.sim.experts.setup import EpisodeResult, run_episode
 
 
 @dataclass
@@ -121,10 +121,6 @@ def test_stamp_paper_withdraws_while_a_hand_covers_the_paper_then_marks_it_once(
 
 
 def test_place_plate_to_stack_stops_while_the_human_touches_the_plate() -> None:
-    from rhino_bt.sim.experts import EXPERTS
-
-    if "place_plate_to_stack" not in EXPERTS:
-        pytest.skip("place_plate_to_stack has no registered expert")
     result, rec = episode("dining", "place_plate_to_stack", DisturbEvent(0.3, "touch_plate", 2.0), "plate", side="left")
     # one freeze per touch; a hand that lifts off the plate for a moment (past CLEAR_M) and
     # comes back makes a second one, inside the same disturbance

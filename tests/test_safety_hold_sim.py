@@ -14,9 +14,9 @@ import numpy as np
 from rhino_bt.backends.base import Command, Observation
 from rhino_bt.backends.mujoco_sim import MujocoSimBackend
 from rhino_bt.dsl import parse_script
+from rhino_bt.eval.rig import SimOptions, run_sim
 from rhino_bt.robots.h1 import H1
 from rhino_bt.runtime.log import read_log
-from rhino_bt.runtime.session import SimOptions, run_sim
 from rhino_bt.runtime.summary import RunSummary
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -8,7 +8,7 @@ import pytest
 
 from rhino_bt.cli import main
 from rhino_bt.dsl import load_script
-from rhino_bt.runtime.session import SimOptions, run_sim
+from rhino_bt.eval.rig import SimOptions, run_sim
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = ROOT / "scenarios" / "scripts"

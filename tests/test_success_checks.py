@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import rhino_bt.policies.experts  # noqa: F401  (importing it registers the skills)
 from rhino_bt.dsl import load_scenario
+from rhino_bt.policies.sim_skills import SKILLS, motion_experts
 from rhino_bt.robots import h1
-from rhino_bt.sim.success import MOTION_SKILLS, SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World, build_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -190,19 +192,19 @@ def test_every_skill_of_both_scenarios_has_a_check() -> None:
     for name in ("dining", "office"):
         scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
         skills = {s for s in scenario.skills if s != "idle"}
-        assert skills <= set(SUCCESS_CHECKS), skills - set(SUCCESS_CHECKS)
-    assert set(SUCCESS_CHECKS) >= MOTION_SKILLS
+        assert skills <= set(SKILLS), skills - set(SKILLS)
+    assert set(motion_experts()) == {"wave", "shake_hands", "take_photo", "thumb_up", "spread_hands", "cheers"}
 
 
 def test_every_check_has_cases() -> None:
-    assert set(CASES) == set(SUCCESS_CHECKS)
+    assert set(CASES) == set(SKILLS)
 
 
 @pytest.mark.parametrize("skill", sorted(CASES))
 def test_check_true_and_false(skill: str, worlds: dict[str, World]) -> None:
     world_name, trues, falses = CASES[skill]
     world = worlds[world_name]
-    check = SUCCESS_CHECKS[skill]
+    check = SKILLS[skill].success
     for expected, setups in ((True, trues), (False, falses)):
         for setup in setups:
             world.reset(0)
@@ -215,6 +217,6 @@ def test_toggle_lamp_is_relative_to_the_start(worlds: dict[str, World]) -> None:
     world.reset(0)
     world.set_lamp(False)
     s = SkillStart.capture(world)
-    assert not SUCCESS_CHECKS["toggle_lamp"](world, s)
+    assert not SKILLS["toggle_lamp"].success(world, s)
     world.set_lamp(True)
-    assert SUCCESS_CHECKS["toggle_lamp"](world, s)
+    assert SKILLS["toggle_lamp"].success(world, s)

@@ -32,8 +32,8 @@ def _leader(world, person, events, scenario: str, **kw):  # type: ignore[no-unty
 
 def _close_right_hand(world) -> None:  # type: ignore[no-untyped-def]
     """The robot's right fingers closed, measured and commanded: a closed hand keeps its grasp."""
+    from rhino_bt.policies.experts.base import HAND_CLOSED
     from rhino_bt.robots.h1 import H1
-    from rhino_bt.sim.experts.base import HAND_CLOSED
 
     closed = world.robot_q()
     closed[H1.groups["right_hand"].slice] = HAND_CLOSED
@@ -148,10 +148,10 @@ def test_a_handshake_with_the_hand_that_carries_the_book_takes_nothing() -> None
     # hold out (only a handing gesture's object passes to a closing robot hand)
     from rhino_bt.backends.base import Observation, RobotState
     from rhino_bt.policies.base import PolicyInput
+    from rhino_bt.policies.experts.motions import motion_expert
     from rhino_bt.robots.h1 import H1
     from rhino_bt.robots.kinematics import H1Kinematics
     from rhino_bt.scenario import IntentionEvent
-    from rhino_bt.sim.experts.motions import motion_expert
     from rhino_bt.sim.human import Person
     from rhino_bt.sim.world import build_world
 

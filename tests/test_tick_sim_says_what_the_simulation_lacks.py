@@ -9,7 +9,7 @@ import pytest
 
 from rhino_bt import dsl
 from rhino_bt.cli import main
-from rhino_bt.sim.support import missing_for
+from rhino_bt.eval.support import missing_for
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import sys
 import time
-import types
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -179,24 +176,6 @@ def test_stamp_marks_count_separate_contacts(office: World) -> None:
     office.set_object_pose("stamp", above)
     office.step(100)
     assert office.stamp_marks == 2
-
-
-def test_a_person_needs_the_human_module(monkeypatch: pytest.MonkeyPatch) -> None:
-    calls: list[tuple[Any, object, bool]] = []
-
-    def add_human(spec: Any, person: object, *, ood: bool = False) -> None:
-        calls.append((spec, person, ood))
-        spec.worldbody.add_body(name="human_stub", pos=[1.25, 0.0, 1.0])
-
-    fake = types.ModuleType("rhino_bt.sim.human")
-    fake.add_human = add_human  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "rhino_bt.sim.human", fake)
-    world = build_world("dining", person="alice", ood=True)
-    assert world.person == "alice" and calls[0][1:] == ("alice", True)
-    assert world.model.body("human_stub").id > 0
-    monkeypatch.setitem(sys.modules, "rhino_bt.sim.human", None)  # import fails
-    with pytest.raises(RuntimeError, match="add_human"):
-        build_world("dining", person="alice")
 
 
 def test_unknown_world() -> None:

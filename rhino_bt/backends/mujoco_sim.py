@@ -87,6 +87,11 @@ class MujocoSimBackend:
         if human is not None:
             human.step(0.0)
 
+    @property
+    def t(self) -> float:
+        """The backend's clock: the tick time its physics has reached (0 when it was built)."""
+        return self._t
+
     def read(self, t: float) -> Observation:
         """The measured robot and the human observation at ``t``."""
         robot = RobotState(self.world.robot_q(), self.world.robot_dq())

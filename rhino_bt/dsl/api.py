@@ -9,7 +9,7 @@ from typing import TextIO
 
 from yaml.nodes import MappingNode, Node, ScalarNode
 
-from rhino_bt.dsl.nodes import Reader
+from rhino_bt.dsl.reader import Reader
 from rhino_bt.dsl.scenario_reader import read_scenario
 from rhino_bt.dsl.script_reader import read_script
 from rhino_bt.dsl.source import compose_text, read_file

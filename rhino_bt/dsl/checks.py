@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Set
 
-from rhino_bt.dsl.nodes import Reader
+from rhino_bt.dsl.reader import Reader
 from rhino_bt.occupancy import StateSpaceTooLarge, reachable_states
 from rhino_bt.scenario import HANDS, TOGGLE, Scenario, Skill
 

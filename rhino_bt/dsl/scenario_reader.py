@@ -15,8 +15,10 @@ from typing import Any
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from rhino_bt.dsl.nodes import VALUE_RE, Entry, Reader, describe, is_null, plain_value
+from rhino_bt.dsl.checks import check_scenario
+from rhino_bt.dsl.reader import VALUE_RE, Entry, Reader, describe, is_null, plain_value
 from rhino_bt.errors import Mark, did_you_mean
+from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.scenario import (
     ANY,
     EMPTY,
@@ -296,7 +298,6 @@ def read_scenario(r: Reader, root: Node) -> Scenario | None:
         source=r.file,
         mark=r.mark(root),
     )
-    from rhino_bt.dsl.checks import check_scenario  # local: checks imports this module
 
     check_scenario(r, scenario, {n for n, rs in read_skills.items() if rs.conditions_ok})
     return scenario
@@ -313,7 +314,6 @@ def _opt_string(r: Reader, top: dict[str, Entry], key: str, default: str) -> str
 
 def _read_robot(r: Reader, top: dict[str, Entry]) -> str:
     """The robot profile's name: one of ``rhino_bt.robots.h1.PROFILES`` (``h1`` when not given)."""
-    from rhino_bt.robots.h1 import PROFILES  # local: numpy only when a scenario is read
 
     robot = _opt_string(r, top, "robot", DEFAULT_ROBOT)
     if robot in PROFILES:

@@ -9,7 +9,7 @@ from types import MappingProxyType
 
 from yaml.nodes import MappingNode, Node, SequenceNode
 
-from rhino_bt.dsl.nodes import Entry, Reader, describe
+from rhino_bt.dsl.reader import Entry, Reader, describe
 from rhino_bt.dsl.scenario_reader import Domains, read_assignment
 from rhino_bt.errors import Diagnostic, Mark, did_you_mean
 from rhino_bt.scenario import (

@@ -2,7 +2,7 @@
 
 Only the parser's events are used (libyaml's parser when available, for speed) and nodes are
 built here: nothing is constructed by PyYAML, so no tag can run code and no scalar is typed by
-YAML 1.1's rules (``on`` stays the word ``on``). The schema code in :mod:`rhino_bt.dsl.nodes`
+YAML 1.1's rules (``on`` stays the word ``on``). The schema code in :mod:`rhino_bt.dsl.reader`
 decides every value's type from its raw text.
 
 Hostile input is refused before or while composing: files over :data:`MAX_BYTES`, NUL bytes,

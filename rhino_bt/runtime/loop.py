@@ -22,6 +22,11 @@ On a tick where a skill fails (a policy fault: an exception, NaN targets), the c
 of the measured pose, whatever else the tree wrote on that tick; the run goes on (idle, or the
 next request), and the filter starts that from the measured pose at its ramp's speed. Each
 fault is a line in the summary's ``faults`` and a logging warning.
+
+Observers see every tick as it was decided (:class:`TickFrame`): after the command filter and
+before the write, so that a simulated world is still as the tick read it. Metrics, traces and
+recorders are observers; ``run(..., until=...)`` ends a run early (an episode of one skill ends
+with the skill).
 """
 
 from __future__ import annotations
@@ -55,6 +60,31 @@ MAX_CONSECUTIVE_OVERRUNS = 3
 def _unserved(refusals: Sequence[Refusal], tick: int, kinds: tuple[Unserved, ...]) -> str | None:
     """The intention of the last refusal of one of ``kinds`` decided on ``tick``, or None."""
     return next((r.intention for r in reversed(refusals) if r.tick == tick and r.kind in kinds), None)
+
+
+@dataclass(frozen=True)
+class TickFrame:
+    """One tick as the loop decided it, for observers.
+
+    Args:
+        k: the tick number.
+        t: the tick's time on the clock (s).
+        observation: what the backend read.
+        reading: the debouncer's output.
+        command: the filtered command about to be written.
+        tree: what the loop ticks (its planner, safety report and pause).
+    """
+
+    k: int
+    t: float
+    observation: Observation
+    reading: IntentReading
+    command: Command
+    tree: Tickable
+
+
+TickObserver = Callable[[TickFrame], None]
+"""Called with every tick's frame, before the command is written."""
 
 
 class Tickable(Protocol):
@@ -92,6 +122,7 @@ class TickLoop:
         command_filter: the filter between the tree and the backend; one built from the
             backend's profile when None.
         max_overruns: overruns in a row after which the loop holds.
+        observers: called with every tick's :class:`TickFrame` (metrics, traces, recorders).
     """
 
     tree: Tickable
@@ -102,14 +133,16 @@ class TickLoop:
     on_tick: Callable[[dict[str, object]], None] | None = None
     command_filter: CommandFilter | None = None
     max_overruns: int = MAX_CONSECUTIVE_OVERRUNS
+    observers: Sequence[TickObserver] = ()
     faults: list[str] = field(default_factory=list, init=False)
     """What went wrong during the run, one line each (also in the summary)."""
 
-    def run(self, seconds: float) -> RunSummary:
+    def run(self, seconds: float, *, until: Callable[[TickFrame], bool] | None = None) -> RunSummary:
         """Tick for ``seconds`` (inclusive of tick 0) and summarise.
 
         Args:
             seconds: how long to run, on the clock's time.
+            until: ends the run after the tick whose frame it holds for (its command written).
 
         Returns:
             The run's summary.
@@ -156,6 +189,9 @@ class TickLoop:
             written = command_filter.apply(command, observation.robot.q, t)
             if command_filter.action is FilterAction.REJECTED:
                 self._fault(k, t, f"command from {command.source or '?'} not finite: rejected, holding")
+            frame = TickFrame(k, t, observation, reading, written, self.tree)
+            for observer in self.observers:
+                observer(frame)
             self.backend.write(written)
             work_ms = (time.perf_counter() - work_start) * 1000.0
             tick_ms.append(work_ms)
@@ -177,6 +213,9 @@ class TickLoop:
                     self.log.write(record)
                 if self.on_tick is not None:
                     self.on_tick(record)
+            if until is not None and until(frame):
+                ticks = k + 1
+                break
         planner = self.tree.planner
         return RunSummary(
             scenario=scenario.id,

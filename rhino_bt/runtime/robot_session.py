@@ -23,9 +23,11 @@ lost robot or by an error.
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 from typing import TextIO
 
+from rhino_bt.compile import compile_tree
 from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
@@ -60,8 +62,7 @@ def run_h1(
         RobotNotFound: no fresh ``LowState_`` at start (nothing was sent).
         RobotLost: the robot's state stopped coming during the run (held, then released).
     """
-    from rhino_bt.backends.h1_dds.backend import DdsSettings, H1DdsBackend
-    from rhino_bt.compile import compile_tree
+    from rhino_bt.backends.h1_dds.backend import DdsSettings, H1DdsBackend  # needs cyclonedds (the h1 extra)
 
     scenario = script.scenario
     profile = PROFILES[scenario.robot]
@@ -98,9 +99,7 @@ def dry_run_h1(domain: int, iface: str, out: TextIO) -> None:
     Raises:
         RobotNotFound: no fresh ``LowState_`` came.
     """
-    import time
-
-    from rhino_bt.backends.h1_dds.backend import DdsSettings, H1DdsBackend
+    from rhino_bt.backends.h1_dds.backend import DdsSettings, H1DdsBackend  # needs cyclonedds (the h1 extra)
 
     backend = H1DdsBackend(PROFILES["h1"], DdsSettings(domain=domain, iface=iface), dry_run=True)
     try:

@@ -46,7 +46,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -63,7 +64,11 @@ from rhino_bt.scenario import (
     TimelineEvent,
 )
 from rhino_bt.sim import gestures as G
+from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, sample_layout
 from rhino_bt.sim.perception import DEFAULT_IMAGE_SIZE, SCENARIO_OBJECTS, HumanSensor, body_local_box
+
+if TYPE_CHECKING:
+    from rhino_bt.sim.world import World
 
 Rgba = tuple[float, float, float, float]
 
@@ -626,6 +631,68 @@ class LeaderHuman:
 
     # ---------------------------------------------------------------- timeline
 
+
+    @classmethod
+    def in_world(
+        cls,
+        world: World,
+        scenario_id: str,
+        timeline: Iterable[TimelineEvent] = (),
+        *,
+        now: float = 0.0,
+        holding: Mapping[str, str] | None = None,
+        robot_point_fn: Callable[[], np.ndarray] | None = None,
+    ) -> LeaderHuman:
+        """The world's person, playing ``timeline`` from ``now`` on: the one way a run gets its human.
+
+        - Times are the run's clock (the backend's tick time, 0 when the run started); the
+          events' times count from ``now`` (a run's start, or a skill's after its
+          prerequisites), and the world's perturbation shifts them as this performance plays
+          them. Pose the human with ``step`` at the run's clock.
+        - Observations are in the frame of the robot's pelvis.
+        - ``hand_near`` reaches go to the robot's right wrist unless ``robot_point_fn`` says
+          otherwise.
+        - Wired to the world: what the human takes or lets go is the world's ``held_by``; ``take``
+          events wait for the robot's offer; the grasp rules know this human from now on.
+        - Posed for ``now``.
+
+        Args:
+            world: a world built with a person.
+            scenario_id: the scenario (the objects the human looks at).
+            timeline: the events the human plays, in seconds from ``now``.
+            now: the run's clock now.
+            holding: what the human holds from the start, object -> hand.
+            robot_point_fn: where a ``hand_near`` reach goes (a world point), or None.
+
+        Returns:
+            The human.
+
+        Raises:
+            ValueError: when the world was built without a person.
+        """
+        if world.person is None:
+            raise ValueError(f"the {world.name} world was built without a person: build_world(..., person=...)")
+        person = world.person
+        events = world.perturbation.timeline((replace(e, t=e.t + now) for e in timeline), person.seed)
+        wrist = world.model.site("right_kp_wrist").id
+        pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
+        human = cls(
+            world.model,
+            world.data,
+            person,
+            events,
+            scenario_id,
+            robot_point_fn=robot_point_fn or (lambda: world.data.site_xpos[wrist].copy()),
+            base_pos=tuple(pelvis),
+            holding=dict(holding or {}),
+            on_hold=world.hold,
+            offered=world.offering,
+            holder_of=world.holder_of,
+        )
+        human.step(now)
+        if world.grasp is not None:
+            world.grasp.human = human
+        return human
     def _make_spans(self, events: Sequence[TimelineEvent]) -> list[_Span]:
         p = self.person
         rng = np.random.default_rng([p.seed, 7919])
@@ -749,6 +816,11 @@ class LeaderHuman:
         learning, where the script's own labels say ``idle`` after ``hold_s``.
         """
         return self._shown
+
+    @property
+    def now(self) -> float:
+        """The time the human was last posed for (the run's clock)."""
+        return self._t
 
     @property
     def holding(self) -> dict[str, str]:
@@ -1138,37 +1210,26 @@ class LeaderHuman:
 
 
 class HeadCameraHuman:
-    """The leader human as the MuJoCo backend drives it: posed for a time, observed through the
-    robot's head camera (``rhino_bt.backends.mujoco_sim.SimulatedHuman``).
+    """The leader human as the MuJoCo backend drives it: posed at the backend's tick time (the
+    run's clock, :meth:`LeaderHuman.in_world`), observed through the robot's head camera
+    (``rhino_bt.backends.mujoco_sim.SimulatedHuman``).
 
     Args:
-        human: the leader human.
+        human: the leader human (``human`` may be replaced when another part begins).
         objects: the scene objects the observation reports.
-        base_pos: the robot's pelvis position (observations are relative to it).
-        world_data: pose the human at this MuJoCo data's time instead of the backend's tick
-            time: for a human whose script times are sim times (a single-skill episode's,
-            shifted by the skill's start), while the backend counts from zero.
     """
 
-    def __init__(
-        self,
-        human: LeaderHuman,
-        objects: Sequence[str],
-        base_pos: Sequence[float],
-        world_data: mujoco.MjData | None = None,
-    ) -> None:
+    def __init__(self, human: LeaderHuman, objects: Sequence[str]) -> None:
         self.human = human
         self.objects = list(objects)
-        self.base_pos = tuple(float(v) for v in base_pos)
-        self.world_data = world_data
 
     def step(self, t: float) -> None:
-        """Pose the human for tick time ``t`` (or the world's time, see ``world_data``)."""
-        self.human.step(t if self.world_data is None else float(self.world_data.time))
+        """Pose the human for the tick time ``t``."""
+        self.human.step(t)
 
     def observe(self, t: float) -> HumanObservation | None:
         """What the head camera's perception reports now."""
-        return self.human.observe(camera="head_rgb", objects=self.objects, base_pos=self.base_pos)
+        return self.human.observe(camera="head_rgb", objects=self.objects, base_pos=tuple(self.human.base_pos))
 
 
 # --------------------------------------------------------------------------- a stand-in scene
@@ -1193,8 +1254,6 @@ def stand_in_scene(scenario: str, seed: int = 0) -> mujoco.MjSpec:
     Raises:
         KeyError: for an unknown scenario.
     """
-    from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, sample_layout
-
     layout = sample_layout(scenario, seed)
     spec = mujoco.MjSpec()
     spec.option.timestep = 0.005

@@ -1,9 +1,10 @@
 """Success checks: did a skill do what it is for, judged from the simulator's state?
 
-Every skill of both scenarios has a check ``check(world, start) -> bool`` in
-:data:`SUCCESS_CHECKS`. ``start`` is a :class:`SkillStart`, the snapshot taken when the skill
-started (lamp state, stamp marks, who held what, where each object was, the robot's joints),
-so a check can judge what changed (the lamp toggled, exactly one new mark).
+Every skill of both scenarios has a check ``check(world, start) -> bool`` here, named after the
+skill; each skill's record (:mod:`rhino_bt.policies.sim_skills`) names its check. ``start`` is a
+:class:`SkillStart`, the snapshot taken when the skill started (lamp state, stamp marks, who
+held what, where each object was, the robot's joints), so a check can judge what changed (the lamp
+toggled, exactly one new mark).
 
 The checks read physical state (object poses against the table, the plate stack, the hat
 rack and the palm sites) and the world's ``held_by`` registry (who holds what; the grasp and
@@ -264,34 +265,3 @@ def motion(world: World, start: SkillStart) -> bool:
 def cheers(world: World, start: SkillStart) -> bool:
     """Cheers disturbed nothing, and the can is still in the right hand."""
     return undisturbed(world, start) and near_palm(world, "can", "right")
-
-
-SUCCESS_CHECKS: dict[str, SuccessCheck] = {
-    "pick_can": pick_can,
-    "place_can": place_can,
-    "get_plate_from_human": get_plate_from_human,
-    "place_plate_to_stack": place_plate_to_stack,
-    "pick_plate_from_table": pick_plate_from_table,
-    "handover_plate": handover_plate,
-    "pick_sponge": pick_sponge,
-    "brush_with_sponge": brush_with_sponge,
-    "place_sponge": place_sponge,
-    "pick_tissue": pick_tissue,
-    "settle_cap": settle_cap,
-    "handover_cap": handover_cap,
-    "pick_book": pick_book,
-    "pick_stamp": pick_stamp,
-    "stamp_paper": stamp_paper,
-    "place_stamp": place_stamp,
-    "toggle_lamp": toggle_lamp,
-    "wave": motion,
-    "shake_hands": motion,
-    "take_photo": motion,
-    "thumb_up": motion,
-    "spread_hands": motion,
-    "cheers": cheers,
-}
-"""Skill name -> its success check, for every skill of the dining and office scenarios."""
-
-MOTION_SKILLS = frozenset({"wave", "shake_hands", "take_photo", "thumb_up", "spread_hands", "cheers"})
-"""The expressive motions (checked for disturbing nothing)."""

@@ -44,13 +44,15 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from rhino_bt.robots import h1
 from rhino_bt.robots.h1_model import MIMICS, MODEL_PATH
+from rhino_bt.sim.grasp import GraspConstraints, add_grasp_welds
+from rhino_bt.sim.human import Person, add_human
 from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, Placement, sample_layout
 from rhino_bt.sim.perturb import NO_PERTURBATION, Perturbation
 from rhino_bt.worlds import WORLD_NAMES
@@ -182,7 +184,7 @@ class World:
     held_by: dict[str, str] = field(default_factory=dict)
     lamp_on: bool = True
     stamp_marks: int = 0
-    person: object | None = None
+    person: Person | None = None
     grasp: Any = None
     """The grasp constraints (:class:`rhino_bt.sim.grasp.GraspConstraints`), updated every step."""
     offers: dict[str, float] = field(default_factory=dict)
@@ -736,7 +738,7 @@ def build_world(
     *,
     seed: int = 0,
     ood: bool = False,
-    person: object | None = None,
+    person: Person | None = None,
     perturbation: Perturbation = NO_PERTURBATION,
 ) -> World:
     """Build a world: robot, table, objects at the seed's layout, and optionally a human.
@@ -755,7 +757,6 @@ def build_world(
 
     Raises:
         KeyError: for an unknown world name.
-        RuntimeError: when a person is given but ``rhino_bt.sim.human`` is not available.
     """
     if name not in _BUILDERS:
         raise KeyError(f"unknown world {name!r}; known: {', '.join(WORLDS)}")
@@ -766,15 +767,7 @@ def build_world(
     kinds = _BUILDERS[name](spec, ood)
     kinds.update(_clutter(spec, ood))
     if person is not None:
-        try:
-            from rhino_bt.sim.human import add_human
-        except ImportError as exc:
-            raise RuntimeError(
-                "build_world(person=...) needs rhino_bt.sim.human.add_human, which is not available"
-            ) from exc
-        add_human(spec, cast(Any, person), ood=ood)
-    from rhino_bt.sim.grasp import GraspConstraints, add_grasp_welds
-
+        add_human(spec, person, ood=ood)
     add_grasp_welds(spec, list(kinds))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -41,7 +41,6 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -66,10 +65,8 @@ from rhino_bt.backends.h1_dds.messages import (
 )
 from rhino_bt.errors import RhinoError
 from rhino_bt.robots import h1
+from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-
-if TYPE_CHECKING:
-    from rhino_bt.robots.kinematics import H1Kinematics
 
 MODE_WEAK = 0x01
 """Motor mode of the ankles and arms."""
@@ -166,8 +163,6 @@ class H1DdsBackend:
         self.settings = settings
         self.dry_run = dry_run
         if kinematics is None:
-            from rhino_bt.robots.kinematics import H1Kinematics
-
             kinematics = H1Kinematics()
         self.kinematics = kinematics
         model = kinematics.model

@@ -1,13 +1,13 @@
 """The scripted experts of the manipulation skills (dining and office).
 
-Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` whose plan reads the
+Each expert is a :class:`~rhino_bt.policies.experts.base.ScriptedExpert` whose plan reads the
 simulator's object poses, solves the palm positions with inverse kinematics and moves in joint
-space (see :mod:`rhino_bt.sim.experts.base`). Grasps are the physical grasp constraint of
+space (see :mod:`rhino_bt.policies.experts.base`). Grasps are the physical grasp constraint of
 :mod:`rhino_bt.sim.grasp`: the hand closes on the object, the weld engages on contact, and
 opening the hand releases it.
 
-:data:`EXPERTS` maps each skill that has a working expert to its class; the factory falls back
-to the reach stand-in for the others.
+:data:`SKILLS` registers each skill's expert with its success check and what the reach
+stand-in goes toward (:mod:`rhino_bt.policies.sim_skills`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import (
+from rhino_bt.policies.experts.base import (
     HAND_CLOSED,
     HAND_OPEN,
     TRANSIT_FAR_M,
@@ -29,6 +29,8 @@ from rhino_bt.sim.experts.base import (
     seed_poses,
     solve_arm,
 )
+from rhino_bt.policies.sim_skills import SimSkill, register_all
+from rhino_bt.sim import success
 
 _UP = np.array([0.0, 0.0, 1.0])
 _UPRIGHT_OK = 2e-5
@@ -381,13 +383,13 @@ class StampPaper(ScriptedExpert):
         yield Phase("up", q, min_s=0.5)  # straight up from where the press stopped: no second touch
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {
-    "stamp_paper": StampPaper,
-    "pick_can": PickCan,
-    "place_can": PlaceCan,
-    "pick_sponge": PickSponge,
-    "place_sponge": PlaceSponge,
-    "pick_stamp": PickStamp,
-    "place_stamp": PlaceStamp,
-}
-"""Skill -> its expert, for the skills whose expert works."""
+SKILLS = register_all(
+    SimSkill("stamp_paper", StampPaper, success.stamp_paper, reach="paper"),
+    SimSkill("pick_can", PickCan, success.pick_can, reach="can"),
+    SimSkill("place_can", PlaceCan, success.place_can, reach="table"),
+    SimSkill("pick_sponge", PickSponge, success.pick_sponge, reach="sponge"),
+    SimSkill("place_sponge", PlaceSponge, success.place_sponge, reach="table"),
+    SimSkill("pick_stamp", PickStamp, success.pick_stamp, reach="stamp"),
+    SimSkill("place_stamp", PlaceStamp, success.place_stamp, reach="table"),
+)
+"""This module's skills: expert, success check, the human's part, what the stand-in reaches for."""

@@ -1,11 +1,11 @@
 """``rhino-bt eval safety``: a human hand crosses the path of a moving arm; the guard must hold.
 
 The acceptance of the safety supervisor (issue 5), measured in single-skill episodes of the
-scripted experts (:mod:`rhino_bt.sim.experts.setup`):
+scripted experts (:mod:`rhino_bt.eval.episode`):
 
 - Episode ``i`` of a scenario runs manipulation skill ``skills[i % n]`` on layout ``i`` with
-  person ``i`` (both seeded), prepared by :func:`~rhino_bt.sim.experts.setup.prepare_start`,
-  its human part (:func:`~rhino_bt.sim.experts.setup.skill_human`) included.
+  person ``i`` (both seeded), prepared by :func:`~rhino_bt.eval.episode.prepare_start`,
+  its human part (:func:`~rhino_bt.eval.episode.start_skill`) included.
 - It is run twice. First **without intrusion** (the baseline success rate), recording where the
   skill's wrist goes. Then the same seeds **with an intrusion**: at a random time while the arm
   moves, the leader human reaches a hand (a ``hand_near`` event) to a point the wrist passes
@@ -13,11 +13,14 @@ scripted experts (:mod:`rhino_bt.sim.experts.setup`):
   facing the arm (the human's left faces the robot's right arm; a hand-over's own reaching hand
   in skills that have one). It takes nothing from the robot's hand on its way (the grasp
   constraint sees it as busy): the intrusion tests the guard, not a hand-over.
-- Every tick runs the real guard: a :class:`~rhino_bt.nodes.safety.SafetyGuard` root with the
-  :class:`~rhino_bt.nodes.safety.SafetySupervisor` (FK of the measured joints) over a task tree
-  reduced to the skill's own :class:`~rhino_bt.nodes.skill.SkillLeaf` (no intentions, no plan),
-  its commands through the :class:`~rhino_bt.runtime.command_filter.CommandFilter`, against
-  :class:`~rhino_bt.backends.mujoco_sim.MujocoSimBackend`, as ``tick --sim`` does.
+- Every episode runs through the one tick loop (:class:`~rhino_bt.runtime.loop.TickLoop`) on a
+  simulation rig (:mod:`rhino_bt.eval.rig`), as ``tick --sim`` does: the real
+  :class:`~rhino_bt.nodes.safety.SafetyGuard` root and its
+  :class:`~rhino_bt.nodes.safety.SafetySupervisor` (FK of the measured joints) over the skill's
+  own leaf (:func:`rhino_bt.compile.compile_skill_tree`: no intentions, no plan), the
+  :class:`~rhino_bt.runtime.command_filter.CommandFilter`, the loop's last-command fallback and
+  failure hold, against :class:`~rhino_bt.backends.mujoco_sim.MujocoSimBackend`. The
+  measurements are an observer of the loop, taken each tick before the command is written.
 
 Per episode, measured independently of the supervisor (MuJoCo's own site positions of the 14 key
 points and the human's 10 hand points, not the supervisor's report):
@@ -57,10 +60,19 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+import cv2
+import mujoco
 import numpy as np
+from tqdm import tqdm
 
+from rhino_bt.eval.episode import human_part, prepare_start, run_skill, start_skill
+from rhino_bt.eval.experts import manipulation_skills
+from rhino_bt.eval.rig import SimRig, build_rig
+from rhino_bt.eval.support import require_sim, resolve_scenario
+from rhino_bt.robots.h1 import KEY_POINT_NAMES
+from rhino_bt.runtime.loop import TickFrame
 from rhino_bt.scenario import HandNearEvent, Scenario, TimelineEvent
-from rhino_bt.sim.evaluate import manipulation_skills, progress_bar
+from rhino_bt.sim.perception import HAND_POINTS
 
 HOLD_S = 1.0
 """How long the intruding hand stays at full reach (s)."""
@@ -77,8 +89,6 @@ NEAR_FACTOR = 2.0
 """Key points within this many ``threshold_m`` of a hand point count for toward-hand ticks."""
 MOVING_M_S = 0.05
 """The wrist moves faster than this (m/s) at the chosen intrusion time, when it ever does."""
-SLACK_S = 10.0
-"""Ticks beyond the skill's timeout before an episode is cut (a stuck pause)."""
 
 
 @dataclass(frozen=True)
@@ -208,36 +218,82 @@ def plan_intrusion(trace: _Trace, side: str, rng: np.random.Generator, hand: str
     return Intrusion(float(t[k]), (float(target[0]), float(target[1]), float(target[2])), hand or facing_hand(side))
 
 
-def _site_ids(model: Any, names: Sequence[str]) -> np.ndarray:
-    import mujoco
-
+def _site_ids(model: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
     ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n) for n in names]
     if min(ids) < 0:
         raise KeyError(f"the model lacks a site of {list(names)}")
     return np.asarray(ids)
 
 
-def _task_tree(scenario: Scenario, skill_name: str, policy: Any, kinematics: Any) -> Any:
-    """The real guard and supervisor over a task tree of the skill's own leaf, as a ``CompiledTree``."""
-    import py_trees
+class _Measure:
+    """The episode's measurements, tick by tick, from MuJoCo's own sites (module docstring).
 
-    from rhino_bt.compile import CompiledTree
-    from rhino_bt.nodes import blackboard
-    from rhino_bt.nodes.accept import AcceptIntention
-    from rhino_bt.nodes.planner import PlannerState, Role
-    from rhino_bt.nodes.safety import SafetyGuard, SafetySupervisor
-    from rhino_bt.nodes.skill import SkillLeaf
-    from rhino_bt.occupancy import OccupancyGraph
+    An observer of the tick loop: it sees each tick after the guard and the command filter
+    decided, before the command is written, so the world is as the tick read it.
+    """
 
-    namespace = blackboard.new_namespace(scenario.id)
-    leaf = SkillLeaf(scenario.skills[skill_name], policy, namespace, role=Role.TARGET)
-    task = py_trees.composites.Sequence("task", memory=False, children=[AcceptIntention(namespace), leaf])
-    supervisor = SafetySupervisor(scenario.safety, namespace, kinematics.key_points)
-    root = SafetyGuard(supervisor, task, scenario.id, namespace)
-    planner = PlannerState(scenario, OccupancyGraph(scenario))
-    writer = blackboard.client("eval_safety", namespace, write=(blackboard.PLANNER,))
-    writer.planner = planner
-    return CompiledTree(scenario, root, namespace, planner)
+    def __init__(self, rig: SimRig, arm_joints: np.ndarray, trace: _Trace | None) -> None:
+        world = rig.world
+        self.rig = rig
+        self.robot_sites = _site_ids(world.model, KEY_POINT_NAMES)
+        self.hand_sites = _site_ids(world.model, [f"human_{s}_{p}" for s in ("left", "right") for p in HAND_POINTS])
+        self.wrists = {s: world.model.site(f"{s}_kp_wrist").id for s in ("left", "right")}
+        self.arms = arm_joints
+        self.threshold = rig.scenario.safety.threshold_m
+        self.near = NEAR_FACTOR * self.threshold
+        self.trace = trace
+        self.crossing: int | None = None
+        self.hold_at: int | None = None
+        self.rest_at: int | None = None
+        self.min_dist = math.inf
+        self.unsafe_ticks = self.toward = 0
+        self.max_toward = self.max_onset = self.max_gap = 0.0
+        self.previous: np.ndarray | None = None  # the key points of the last tick's command
+        self.was_unsafe = False
+        self.paused_once = self.resumed = False
+        self.ticks = 0
+
+    def __call__(self, frame: TickFrame) -> None:
+        k, data, kinematics = frame.k, self.rig.world.data, self.rig.kinematics
+        self.ticks = k
+        robot_w = data.site_xpos[self.robot_sites]
+        hands_w = data.site_xpos[self.hand_sites]
+        diff = robot_w[:, None, :] - hands_w[None, :, :]
+        dist = float(np.sqrt(np.min(np.einsum("ijk,ijk->ij", diff, diff))))
+        self.min_dist = min(self.min_dist, dist)
+        if self.crossing is None and dist < self.threshold:
+            self.crossing = k
+        if self.trace is not None:
+            self.trace.t.append(frame.t)
+            for s, site in self.wrists.items():
+                self.trace.wrist[s].append(data.site_xpos[site].copy())
+        robot = frame.observation.robot
+        if self.crossing is not None:
+            if self.hold_at is None and frame.command.hold:
+                self.hold_at = k
+            if self.rest_at is None and float(np.max(np.abs(robot.dq[self.arms]))) < REST_RAD_S:
+                self.rest_at = k
+        tree = frame.tree
+        if tree.paused:
+            self.paused_once = True
+        elif self.paused_once:
+            self.resumed = True
+        commanded = kinematics.key_points(frame.command.q)
+        if tree.safety.unsafe:
+            self.unsafe_ticks += 1
+            hands_b = hands_w - self.rig.pelvis
+            if self.previous is not None:
+                approach, _ = _approach(commanded, self.previous, hands_b, self.near)
+                if not self.was_unsafe:
+                    self.max_onset = max(self.max_onset, approach)
+                else:
+                    if approach > TOWARD_TOL_M:
+                        self.toward += 1
+                    self.max_toward = max(self.max_toward, approach)
+            _, gap = _approach(commanded, kinematics.key_points(robot.q), hands_b, self.near)
+            self.max_gap = max(self.max_gap, gap)
+        self.was_unsafe = bool(tree.safety.unsafe)
+        self.previous = commanded
 
 
 def run_safety_episode(
@@ -264,121 +320,24 @@ def run_safety_episode(
     Returns:
         The episode's measurements.
     """
-    from rhino_bt.backends.base import Command
-    from rhino_bt.backends.mujoco_sim import MujocoSimBackend
-    from rhino_bt.intent.debouncer import IntentReading
-    from rhino_bt.nodes.blackboard import TickClock
-    from rhino_bt.robots.h1 import KEY_POINT_NAMES, PROFILES
-    from rhino_bt.robots.kinematics import H1Kinematics
-    from rhino_bt.runtime.command_filter import CommandFilter
-    from rhino_bt.scenario import SkillResult
-    from rhino_bt.sim.experts import ExpertPolicies
-    from rhino_bt.sim.experts.setup import HUMAN_SCRIPTS, prepare_start, skill_human
-    from rhino_bt.sim.human import HeadCameraHuman, LeaderHuman, Person
-    from rhino_bt.sim.perception import HAND_POINTS, SCENARIO_OBJECTS
-    from rhino_bt.sim.perturb import Perturbation
-    from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
-    from rhino_bt.sim.world import build_world
-
-    profile = PROFILES[scenario.robot]
-    skill = scenario.skills[skill_name]
-    perturbation = Perturbation(perturb)
-    person = perturbation.person(Person.sample(person_seed))
-    world = build_world(scenario.world, seed=layout_seed, person=person, perturbation=perturbation)
-    kinematics = H1Kinematics()
-    pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
-    human = LeaderHuman(world.model, world.data, person, [], scenario.id, base_pos=tuple(pelvis))
-    human.step(float(world.data.time))
-    world.grasp.human = human
-    if not prepare_start(world, skill_name, kinematics, human, scenario):
+    rig = build_rig(scenario, layout=layout_seed, person=person_seed, perturb=perturb, holding={})
+    if not prepare_start(rig, skill_name):
         return SafetyEpisode(skill_name, layout_seed, person_seed, intrusion is not None, prepared=False)
-    t0 = float(world.data.time)
+    t0 = rig.backend.t  # the human's clock
     events: list[TimelineEvent] = []
     if intrusion is not None:
         events.append(HandNearEvent(intrusion.start_s, intrusion.duration_s))
-    human = skill_human(world, scenario.id, skill_name, person, tuple(pelvis), events) or human
+    human = start_skill(rig, skill_name, events)
     if intrusion is not None:
-        _aim(human, intrusion, t0, own_reach=skill_name in HUMAN_SCRIPTS)
+        _aim(human, intrusion, t0, own_reach=human_part(skill_name) is not None)
         human.step(t0)
-    policy = ExpertPolicies(world, kinematics, profile, human=human).policy_for(skill)
-    if intrusion is not None and world.grasp is not None:
-        world.grasp.human = _BusyHand(human, human.near_hand, t0 + intrusion.start_s, intrusion.duration_s)
-    tree = _task_tree(scenario, skill_name, policy, kinematics)
-    objects = [n for n in SCENARIO_OBJECTS.get(scenario.world, ()) if n in world.objects]
-    # the guard's supervisor does the FK of the measured joints, as in tick --sim
-    sensor = HeadCameraHuman(human, objects, pelvis, world_data=world.data)
-    backend = MujocoSimBackend(world, profile, sensor, scenario.period_s)
-    start = SkillStart.capture(world)
-
-    robot_sites = _site_ids(world.model, KEY_POINT_NAMES)
-    hand_sites = _site_ids(world.model, [f"human_{s}_{p}" for s in ("left", "right") for p in HAND_POINTS])
-    wrists = {s: world.model.site(f"{s}_kp_wrist").id for s in ("left", "right")}
+        if rig.world.grasp is not None:
+            rig.world.grasp.human = _BusyHand(human, human.near_hand, t0 + intrusion.start_s, intrusion.duration_s)
+    profile = rig.profile
     arms = np.r_[profile.arm_group("left").slice, profile.arm_group("right").slice]
-    threshold = scenario.safety.threshold_m
-    reading = IntentReading("idle", "idle", 0, -1, 1.0)
-    period = scenario.period_s
-    command_filter = CommandFilter(profile, period)
-    limit = round(((skill.timeout_s or 15.0) + SLACK_S) * scenario.rate_hz)
-
-    crossing = hold_at = rest_at = None
-    min_dist = math.inf
-    unsafe_ticks = toward = 0
-    max_toward = max_onset = max_gap = 0.0
-    previous: np.ndarray | None = None  # the key points of the last tick's command
-    was_unsafe = False
-    near = NEAR_FACTOR * threshold
-    paused_once = resumed = False
-    k = 0
-    for k in range(limit):
-        t = k * period
-        obs = backend.read(t)
-        robot_w = world.data.site_xpos[robot_sites]
-        hands_w = world.data.site_xpos[hand_sites]
-        diff = robot_w[:, None, :] - hands_w[None, :, :]
-        dist = float(np.sqrt(np.min(np.einsum("ijk,ijk->ij", diff, diff))))
-        min_dist = min(min_dist, dist)
-        if crossing is None and dist < threshold:
-            crossing = k
-        if trace is not None:
-            trace.t.append(t)
-            for s, site in wrists.items():
-                trace.wrist[s].append(world.data.site_xpos[site].copy())
-        tree_command = tree.tick(TickClock(k, t, period if k else 0.0), obs, reading)
-        if tree_command is None:
-            tree_command = Command(obs.robot.q.copy(), hold=True, source="hold")
-        command = command_filter.apply(tree_command, obs.robot.q, t)  # as TickLoop does
-        if crossing is not None:
-            if hold_at is None and command.hold:
-                hold_at = k
-            if rest_at is None and float(np.max(np.abs(obs.robot.dq[arms]))) < REST_RAD_S:
-                rest_at = k
-        if tree.paused:
-            paused_once = True
-        elif paused_once:
-            resumed = True
-        commanded = kinematics.key_points(command.q)
-        if tree.safety.unsafe:
-            unsafe_ticks += 1
-            hands_b = hands_w - pelvis
-            if previous is not None:
-                approach, _ = _approach(commanded, previous, hands_b, near)
-                if not was_unsafe:
-                    max_onset = max(max_onset, approach)
-                else:
-                    if approach > TOWARD_TOL_M:
-                        toward += 1
-                    max_toward = max(max_toward, approach)
-            _, gap = _approach(commanded, kinematics.key_points(obs.robot.q), hands_b, near)
-            max_gap = max(max_gap, gap)
-        was_unsafe = bool(tree.safety.unsafe)
-        previous = commanded
-        run = tree.planner.runs[-1] if tree.planner.runs else None
-        if run is not None and run.result is not None:
-            break
-        backend.write(command)
-    run = tree.planner.runs[-1] if tree.planner.runs else None
-    result = run.result if run is not None else None
-    ok = result is SkillResult.SUCCESS and bool(SUCCESS_CHECKS[skill_name](world, start))
+    measure = _Measure(rig, arms, trace)
+    outcome = run_skill(rig, skill_name, observers=[measure])
+    crossing = measure.crossing
     return SafetyEpisode(
         skill_name,
         layout_seed,
@@ -386,17 +345,17 @@ def run_safety_episode(
         intrusion is not None,
         True,
         crossing,
-        None if crossing is None or hold_at is None else hold_at - crossing,
-        None if crossing is None or rest_at is None else rest_at - crossing,
-        min_dist,
-        unsafe_ticks,
-        toward,
-        max_toward,
-        max_onset,
-        max_gap,
-        resumed,
-        ok,
-        round(k * period, 4),
+        None if crossing is None or measure.hold_at is None else measure.hold_at - crossing,
+        None if crossing is None or measure.rest_at is None else measure.rest_at - crossing,
+        measure.min_dist,
+        measure.unsafe_ticks,
+        measure.toward,
+        measure.max_toward,
+        measure.max_onset,
+        measure.max_gap,
+        measure.resumed,
+        outcome.success,
+        round(measure.ticks * scenario.period_s, 4),
         None if intrusion is None else intrusion.start_s,
     )
 
@@ -438,7 +397,7 @@ class _BusyHand:
         """The human's busy hands, and the intruding hand during the intrusion."""
         busy = set(self._human.busy_hands)
         a, b = self._window
-        if a - 1e-9 <= float(self._human.data.time) < b:
+        if a - 1e-9 <= self._human.now < b:
             busy.add(self._hand)
         return busy
 
@@ -451,10 +410,9 @@ def _aim(human: Any, intrusion: Intrusion, t0: float, *, own_reach: bool) -> Non
     inner: Callable[[], np.ndarray] | None = human.robot_point_fn
     target = np.asarray(intrusion.target, dtype=float)
     a, b = t0 + intrusion.start_s, t0 + intrusion.start_s + intrusion.duration_s
-    data = human.data
 
     def point() -> np.ndarray:
-        if a - 1e-9 <= float(data.time) < b or inner is None:
+        if a - 1e-9 <= human.now < b or inner is None:
             return target
         return inner()
 
@@ -617,8 +575,6 @@ def draw_histogram(
     Raises:
         OSError: when the file cannot be written.
     """
-    import cv2
-
     image = np.full((height, width, 3), 255, dtype=np.uint8)
     font = cv2.FONT_HERSHEY_SIMPLEX
     cv2.putText(image, title, (10, 22), font, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
@@ -717,12 +673,10 @@ def eval_safety_command(
         perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Raises:
-        RhinoError: when ``scenario_name`` names no scenario (:func:`rhino_bt.sim.support.resolve_scenario`).
+        RhinoError: when ``scenario_name`` names no scenario (:func:`rhino_bt.eval.support.resolve_scenario`).
         SimUnsupported: when the simulation lacks the scenario's world, or an expert or a success
             check of one of its manipulation skills.
     """
-    from rhino_bt.sim.support import require_sim, resolve_scenario
-
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     scenario = resolve_scenario(scenario_name)
@@ -736,11 +690,13 @@ def eval_safety_command(
             lines.write(json.dumps({"baseline": baseline.as_dict(), "intrusion": run.as_dict()}) + "\n")
             lines.flush()
 
-        pairs = evaluate_safety(
-            scenario, episodes, seed=seed, progress=lambda d, t, label: progress_bar(d, t, label, err),
-            on_pair=save,
-            perturb=perturb,
-        )
+        with tqdm(total=episodes, desc=scenario.id, unit="pair", file=err, dynamic_ncols=True) as bar:
+
+            def progress(done: int, _total: int, label: str) -> None:
+                bar.set_postfix_str(label, refresh=False)
+                bar.update(done - bar.n)
+
+            pairs = evaluate_safety(scenario, episodes, seed=seed, progress=progress, on_pair=save, perturb=perturb)
     rows = summary_rows(pairs)
     title = f"{scenario.id}: {episodes} episodes, threshold {scenario.safety.threshold_m} m (latencies in ticks)"
     if perturb:

@@ -6,7 +6,7 @@ their progress is None). These experts stand in for the paper's diffusion model 
 demonstrations it is trained on:
 
 - ``shake_hands``: the right hand goes to the human's extended hand *where it is*: every tick a
-  damped-least-squares IK (:func:`rhino_bt.sim.standin.solve_reach`) toward the palm centre of
+  damped-least-squares IK (:func:`rhino_bt.policies.sim_standin.solve_reach`) toward the palm centre of
   the human hand nearest the robot (mean of its wrist and middle fingertip), held back along the
   line from the robot's shoulder so that the robot's wrist (its last safety key point) stays
   :data:`SHAKE_CLEAR_M` from every point of the human's hands: the safety supervisor stays on
@@ -42,17 +42,23 @@ import numpy as np
 
 from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, PolicyInput, PolicyOutput
+from rhino_bt.policies.experts.base import (
+    HELD_LEVEL,
+    Phase,
+    ScriptedExpert,
+    TableClearance,
+    carried_centre,
+    carry_reach,
+)
+from rhino_bt.policies.sim_skills import SimSkill, register_all
 from rhino_bt.robots.h1 import KEY_POINT_NAMES
+from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill
-from rhino_bt.sim.experts.base import HELD_LEVEL, Phase, ScriptedExpert, TableClearance, carried_centre, carry_reach
+from rhino_bt.sim import success
 from rhino_bt.sim.layout import TABLE_TOP
-from rhino_bt.sim.standin import look_at, solve_reach
 from rhino_bt.sim.world import World
-
-MOTIONS = ("wave", "shake_hands", "take_photo", "thumb_up", "spread_hands", "cheers")
-"""The motion skills these experts perform."""
 
 SMOOTH_S = 0.15
 """Time constant of the command filter (s)."""
@@ -233,15 +239,18 @@ class MotionExpert:
         human: object | None = None,
         carrier: ScriptedExpert | None = None,
     ) -> None:
-        if skill not in MOTIONS:
+        if skill not in _WANTED:
             raise KeyError(f"no motion expert for {skill!r}; motions: {', '.join(MOTIONS)}")
+        wanted = _WANTED[skill]
         self.skill = skill
         self.world = world
         self.kinematics = kinematics
         self.profile = profile
         self.view = HumanView(world, human)
         self._table_z = TABLE_TOP - float(self.view.pelvis[2])
-        self._wanted: Callable[[np.ndarray | None, float, float], np.ndarray] = getattr(self, f"_{skill}")
+        self._wanted: Callable[[np.ndarray | None, float, float], np.ndarray] = (
+            lambda points, tau, dt: wanted(self, points, tau, dt)
+        )
         self._q = profile.idle_pose({})
         self._start = self._q.copy()
         self._smooth = self._q.copy()
@@ -457,6 +466,20 @@ class MotionExpert:
         return self._look(q, self.view.head())
 
 
+_WANTED: dict[str, Callable[[MotionExpert, np.ndarray | None, float, float], np.ndarray]] = {
+    "wave": MotionExpert._wave,
+    "shake_hands": MotionExpert._shake_hands,
+    "take_photo": MotionExpert._take_photo,
+    "thumb_up": MotionExpert._thumb_up,
+    "spread_hands": MotionExpert._spread_hands,
+    "cheers": MotionExpert._cheers,
+}
+"""Each motion -> the joint targets it wants at ``tau`` s into the motion (the human's hand points seen)."""
+
+MOTIONS: tuple[str, ...] = tuple(_WANTED)
+"""The motion skills these experts perform."""
+
+
 def motion_expert(
     skill: str, world: World, kinematics: H1Kinematics, profile: RobotProfile, human: object | None = None
 ) -> Policy:
@@ -509,7 +532,7 @@ class _MotionClearance(TableClearance):
 class ClearedMotion:
     """A motion that first takes the hands off the table.
 
-    - On reset, the :class:`~rhino_bt.sim.experts.base.TableClearance` moves start from the
+    - On reset, the :class:`~rhino_bt.policies.experts.base.TableClearance` moves start from the
       start pose: a hand over the table (a motion may follow a skill, or interrupt it) goes up
       and back; the motion itself would swing it straight to its pose, through what stands
       beside it (a cap on its rack, a tissue box).
@@ -543,3 +566,14 @@ class ClearedMotion:
             self.motion.reset(self._skill, inputs.observation, out.q)
         return self.motion.step(inputs)
 
+
+def _expert(
+    world: World, kinematics: H1Kinematics, profile: RobotProfile, skill_name: str, human: object | None = None
+) -> Policy:
+    return motion_expert(skill_name, world, kinematics, profile, human)
+
+
+SKILLS = register_all(
+    *(SimSkill(name, _expert, success.cheers if name == "cheers" else success.motion, motion=True) for name in MOTIONS)
+)
+"""The motions: each mirrors the human's gesture; success is disturbing nothing (cheers: the can still held)."""

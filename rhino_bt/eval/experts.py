@@ -1,7 +1,7 @@
 """``rhino-bt eval experts``: the manipulation experts' success rates, as the paper's table.
 
 For each manipulation skill of a scenario, over ``layouts`` table layouts x ``people`` simulated
-people, one episode of :func:`rhino_bt.sim.experts.setup.run_episode`; the table has one row per
+people, one episode of :func:`rhino_bt.eval.episode.run_episode`; the table has one row per
 skill: success rate, mean time of the successful episodes (s) and the number of episodes. The
 figures are also saved as JSON (default ``runs/eval_experts_<scenario>[_ood].json``).
 """
@@ -16,26 +16,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, TextIO
 
+from tqdm import tqdm
+
 from rhino_bt.errors import RhinoError, did_you_mean
+from rhino_bt.eval.episode import run_episode
+from rhino_bt.eval.support import require_sim, resolve_scenario
 from rhino_bt.scenario import Scenario, SkillKind
-
-SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
-"""The project's scenarios (``scenarios/NAME.yaml``)."""
-
-
-def scenario_path(name: str | Path) -> Path:
-    """The scenario file a command means: ``name`` itself when it is a YAML path, else ``scenarios/NAME.yaml``.
-
-    Args:
-        name: a scenario id (``dining``) or a path to a scenario file.
-
-    Returns:
-        The path (not checked for existence: loading it reports a missing file).
-    """
-    path = Path(name)
-    if path.suffix in (".yaml", ".yml"):
-        return path
-    return SCENARIO_DIR / f"{name}.yaml"
 
 
 class EpisodeOutcome(Protocol):
@@ -84,15 +70,6 @@ class SkillRow:
 def manipulation_skills(scenario: Scenario) -> list[str]:
     """The scenario's manipulation skills, in file order."""
     return [name for name, skill in scenario.skills.items() if skill.kind is SkillKind.MANIPULATION]
-
-
-def progress_bar(done: int, total: int, label: str, out: TextIO, width: int = 30) -> None:
-    """Redraw a text progress bar on ``out`` (a terminal's stderr)."""
-    filled = int(width * done / total) if total else width
-    out.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<28}")
-    if done >= total:
-        out.write("\n")
-    out.flush()
 
 
 def evaluate(
@@ -163,13 +140,6 @@ def default_json_path(scenario: str, ood: bool, perturb: int = 0) -> Path:
     return Path("runs") / f"eval_experts_{scenario}{'_ood' if ood else ''}{f'_p{perturb}' if perturb else ''}.json"
 
 
-def _real_episode() -> EpisodeFn:
-    from rhino_bt.sim.experts.setup import run_episode
-
-    fn: EpisodeFn = run_episode
-    return fn
-
-
 def eval_experts_command(
     scenario_name: str,
     *,
@@ -194,18 +164,16 @@ def eval_experts_command(
             appended to its stem).
         episode: the episode function (default: the experts' ``run_episode``).
         out: where the table goes (stdout).
-        err: where the progress bar goes (stderr).
+        err: where the progress bar goes (stderr; tqdm).
         skills: only these manipulation skills (default: all of the scenario's).
         perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
 
     Raises:
         RhinoError: when ``skills`` names a skill that is not a manipulation skill of the scenario,
-            or ``scenario_name`` names no scenario (:func:`rhino_bt.sim.support.resolve_scenario`).
+            or ``scenario_name`` names no scenario (:func:`rhino_bt.eval.support.resolve_scenario`).
         SimUnsupported: when the simulation lacks the scenario's world, or an expert or a success
             check of a skill to evaluate.
     """
-    from rhino_bt.sim.support import require_sim, resolve_scenario
-
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     scenario = resolve_scenario(scenario_name)
@@ -216,17 +184,24 @@ def eval_experts_command(
                 f"{scenario.source}: --skill {name!r} is not a manipulation skill here; {did_you_mean(name, known)}"
             )
     require_sim(scenario, "eval experts", episodes=skills or known)
-    fn = episode if episode is not None else _real_episode()
-    rows = evaluate(
-        scenario,
-        fn,
-        layouts=layouts,
-        people=people,
-        ood=ood,
-        skills=list(skills) if skills else None,
-        progress=lambda d, t, label: progress_bar(d, t, label, err),
-        perturb=perturb,
-    )
+    fn: EpisodeFn = episode if episode is not None else run_episode
+    total = len(skills or known) * layouts * people
+    with tqdm(total=total, desc=scenario.id, unit="episode", file=err, dynamic_ncols=True) as bar:
+
+        def progress(done: int, _total: int, label: str) -> None:
+            bar.set_postfix_str(label, refresh=False)
+            bar.update(done - bar.n)
+
+        rows = evaluate(
+            scenario,
+            fn,
+            layouts=layouts,
+            people=people,
+            ood=ood,
+            skills=list(skills) if skills else None,
+            progress=progress,
+            perturb=perturb,
+        )
     title = f"{scenario.id}{' (O.O.D.)' if ood else ''}: {layouts} layouts x {people} people"
     if perturb:
         title += f", perturbation seed {perturb}"

@@ -62,8 +62,11 @@ from rhino_bt.backends.h1_dds.messages import (
     MotorState_,
     MotorStates_,
 )
+from rhino_bt.backends.mujoco_sim import objects_in
 from rhino_bt.robots import h1
 from rhino_bt.scenario import Script
+from rhino_bt.sim.human import LeaderHuman, Person
+from rhino_bt.sim.perception import SCENARIO_OBJECTS
 from rhino_bt.sim.world import World, build_world
 
 STATE_EVERY = 2
@@ -158,9 +161,7 @@ class SimBridge:
         self._echo = 0
         self._last_cmd_at = -math.inf
         self._session_start: float | None = None
-        self._human = None
-        self._pelvis = world.data.xpos[world.model.body("pelvis").id].copy()
-        self._wrist_site = world.model.site("right_kp_wrist").id
+        self._human: LeaderHuman | None = None
         self._objects: list[str] = []
         self.stop_event = threading.Event()
 
@@ -194,20 +195,9 @@ class SimBridge:
         self._session_start = now
         if self.script is None or self.person is None:
             return
-        from rhino_bt.sim.human import LeaderHuman
-        from rhino_bt.sim.perception import SCENARIO_OBJECTS
-
         world = self.world
-        self._objects = [n for n in SCENARIO_OBJECTS.get(self.script.scenario.world, ()) if n in world.objects]
-        self._human = LeaderHuman(  # type: ignore[assignment]
-            world.model,
-            world.data,
-            self.person,  # type: ignore[arg-type]
-            self.script,
-            self.script.scenario.id,
-            robot_point_fn=lambda: world.data.site_xpos[self._wrist_site].copy(),
-            base_pos=tuple(self._pelvis),
-        )
+        self._objects = objects_in(world, SCENARIO_OBJECTS.get(self.script.scenario.world, ()))
+        self._human = LeaderHuman.in_world(world, self.script.scenario.id, self.script.timeline)
 
     # ------------------------------------------------------------------ publishing
 
@@ -232,7 +222,7 @@ class SimBridge:
             return
         t = now - self._session_start
         self._human.step(t)
-        seen = self._human.observe(camera="head_rgb", objects=self._objects, base_pos=tuple(self._pelvis))
+        seen = self._human.observe(camera="head_rgb", objects=self._objects, base_pos=tuple(self._human.base_pos))
         msg = HumanHands_(stamp=t)
         if seen is not None:
             msg.valid = 1
@@ -324,8 +314,6 @@ def make_bridge(
     Returns:
         The bridge, not yet running.
     """
-    from rhino_bt.sim.human import Person
-
     person = None
     if script is not None:
         person = Person.sample(script.people.seed if person_seed is None else person_seed)

@@ -12,114 +12,26 @@ Until the scripted experts exist, every manipulation skill in the simulation run
   never passes 0.5, a forced ``failed`` raises half-way), so a script gives the same skill
   sequence in ``--sim`` as in ``--dry``.
 
-:data:`REACH_TARGETS` says which object each skill of the two scenarios reaches for.
+What each skill reaches for is its record's ``reach`` (:mod:`rhino_bt.policies.sim_skills`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, ReturnPolicy
+from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy, TimedStandInPolicy
+from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Arm, Skill, SkillKind
 from rhino_bt.sim.world import World
 
-REACH_TARGETS: dict[str, str] = {
-    # dining
-    "pick_can": "can",
-    "place_can": "table",
-    "get_plate_from_human": "human",
-    "place_plate_to_stack": "plate_stack",
-    "pick_plate_from_table": "plate",
-    "handover_plate": "human",
-    "pick_sponge": "sponge",
-    "brush_with_sponge": "plate",
-    "place_sponge": "table",
-    "pick_tissue": "tissue_box",
-    # office
-    "settle_cap": "hat_rack",
-    "handover_cap": "hat_rack",
-    "pick_book": "book",
-    "pick_stamp": "stamp",
-    "stamp_paper": "paper",
-    "place_stamp": "table",
-    "toggle_lamp": "lamp_switch",
-}
-"""Skill -> what its hand reaches toward: an object's name, ``table`` (a free spot on the
-table in front of the arm) or ``human`` (over the table edge toward the person)."""
-
 _HOVER_M = 0.10
 _TABLE_SPOT = {"left": np.array([0.42, 0.22, 0.0]), "right": np.array([0.42, -0.22, 0.0])}
 _HUMAN_SPOT = np.array([0.62, 0.0, 0.25])
-
-
-def solve_reach(
-    kinematics: H1Kinematics,
-    profile: RobotProfile,
-    q: np.ndarray,
-    side: str,
-    target: np.ndarray,
-    *,
-    iterations: int = 60,
-) -> np.ndarray:
-    """Arm joints that bring the ``side`` palm near ``target`` (pelvis frame), from ``q``.
-
-    Damped least squares on the palm position, the arm's five joints only, clamped to their
-    ranges every iteration; the closest pose found is returned when the target is out of reach.
-
-    Args:
-        kinematics: the robot's pinocchio model.
-        profile: the robot profile (joint order and ranges).
-        q: the starting joint vector (profile order).
-        side: ``left`` or ``right``.
-        target: the palm position wanted, pelvis frame.
-        iterations: the solver's iteration budget.
-
-    Returns:
-        A copy of ``q`` with the arm's joints changed.
-    """
-    model, data = kinematics.model, kinematics.data
-    arm = list(range(*profile.arm_group(side).slice.indices(profile.n_joints)))
-    arm_v = [model.idx_vs[model.getJointId(profile.joint_names[i])] for i in arm]
-    palm = model.getFrameId(f"{side}_palm")
-    pelvis = model.getFrameId("pelvis")
-    pin.forwardKinematics(model, data, kinematics.pin_q(q))
-    pin.updateFramePlacement(model, data, pelvis)
-    goal = data.oMf[pelvis].act(np.asarray(target, dtype=float))
-    lower, upper = profile.lower[arm], profile.upper[arm]
-    out: np.ndarray = np.asarray(q, dtype=float).copy()
-    best: np.ndarray = out.copy()
-    best_err = np.inf
-    damping = 1e-2
-    for _ in range(iterations):
-        qp = kinematics.pin_q(out)
-        pin.forwardKinematics(model, data, qp)
-        pin.updateFramePlacement(model, data, palm)
-        err = goal - data.oMf[palm].translation
-        norm = float(np.linalg.norm(err))
-        if norm < best_err:
-            best, best_err = out.copy(), norm
-        if norm < 5e-3:
-            break
-        jac = pin.computeFrameJacobian(model, data, qp, palm, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, arm_v]
-        step = jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(3), err)
-        out[arm] = np.clip(out[arm] + step, lower, upper)
-    return best
-
-
-def look_at(profile: RobotProfile, q: np.ndarray, target: np.ndarray, head_height: float = 0.65) -> np.ndarray:
-    """``q`` with the head's yaw and pitch turned toward ``target`` (pelvis frame)."""
-    head = profile.groups["head"].slice
-    offset = np.asarray(target, dtype=float) - np.array([0.1, 0.0, head_height])
-    yaw = float(np.arctan2(offset[1], offset[0]))
-    pitch = float(np.arctan2(-offset[2], np.hypot(offset[0], offset[1])))
-    out: np.ndarray = q.copy()
-    out[head] = np.clip([yaw, pitch], profile.lower[head], profile.upper[head])
-    return out
 
 
 class ReachStandInPolicy(TimedStandInPolicy):
@@ -145,7 +57,8 @@ class ReachStandInPolicy(TimedStandInPolicy):
     def target_point(self, skill: Skill, side: str) -> np.ndarray:
         """Where the ``side`` hand reaches for ``skill``, in the pelvis frame."""
         pelvis: np.ndarray = np.asarray(self.world.data.xpos[self.world.model.body("pelvis").id])
-        name = REACH_TARGETS.get(skill.name, "table")
+        record = SKILLS.get(skill.name)
+        name = record.reach if record is not None else "table"
         if name == "human":
             human: np.ndarray = _HUMAN_SPOT.copy()
             return human

@@ -2,10 +2,9 @@
 
 The simulation has a fixed repertoire: the worlds of :func:`rhino_bt.sim.world.build_world`
 (named in :data:`rhino_bt.worlds.WORLD_NAMES`), one gesture per intention the simulated human
-can show (:data:`rhino_bt.sim.gestures.GESTURES`), one scripted expert per skill it can perform
-(:data:`rhino_bt.sim.experts.EXPERTS` for manipulations, ``MOTIONS`` of
-:mod:`rhino_bt.sim.experts.motions` for motions) and one success check per skill
-(:data:`rhino_bt.sim.success.SUCCESS_CHECKS`). A scenario written for another room or a new
+can show (:data:`rhino_bt.sim.gestures.GESTURES`), and one registered record per skill it can
+perform (:data:`rhino_bt.policies.sim_skills.SKILLS`: the scripted expert and the success
+check). A scenario written for another room or a new
 skill needs what the simulation does not have; :func:`missing_for` lists all of it at once
 and :func:`require_sim` stops a command with one message (exit status 2) instead of a
 traceback from deep inside the run.
@@ -30,15 +29,37 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+import rhino_bt.policies.experts  # noqa: F401  (importing it registers the experts' skills)
+from rhino_bt.dsl import load_scenario
 from rhino_bt.errors import Mark, RhinoError, did_you_mean
+from rhino_bt.policies.sim_skills import SKILLS, manipulation_experts, motion_experts
 from rhino_bt.scenario import IntentionEvent, Scenario, SkillKind, TimelineEvent
-from rhino_bt.sim.evaluate import SCENARIO_DIR, scenario_path
+from rhino_bt.sim.gestures import GESTURES
 from rhino_bt.worlds import WORLD_NAMES
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent.parent / "scenarios"
+"""The project's scenarios (``scenarios/NAME.yaml``)."""
+
+
+def scenario_path(name: str | Path) -> Path:
+    """The scenario file a command means: ``name`` itself when it is a YAML path, else ``scenarios/NAME.yaml``.
+
+    Args:
+        name: a scenario id (``dining``) or a path to a scenario file.
+
+    Returns:
+        The path (not checked for existence: loading it reports a missing file).
+    """
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    return SCENARIO_DIR / f"{name}.yaml"
+
 
 HOW_TO_ADD = (
     "to add them: a world in rhino_bt/worlds.py and rhino_bt/sim/world.py, a gesture in GESTURES of "
-    "rhino_bt/sim/gestures.py, an expert in rhino_bt/sim/experts/, a success check in SUCCESS_CHECKS of "
-    "rhino_bt/sim/success.py (docs/sim.md)"
+    "rhino_bt/sim/gestures.py, a skill's expert and success check registered as a SimSkill "
+    "(rhino_bt.policies.sim_skills.register; docs/sim.md)"
 )
 """Where each thing the simulation may lack is added."""
 
@@ -83,12 +104,8 @@ def missing_for(
         The lines, world first, then gestures, experts and success checks in file order; empty
         when the simulation has everything.
     """
-    from rhino_bt.sim.experts import EXPERTS
-    from rhino_bt.sim.experts.motions import MOTIONS
-    from rhino_bt.sim.gestures import GESTURES
-    from rhino_bt.sim.success import SUCCESS_CHECKS
-
     missing: list[str] = []
+    motions = motion_experts()
     worlds = ", ".join(WORLD_NAMES)
     if not scenario.world:
         missing.append(f"{Mark(scenario.source)}: no world (write 'world: NAME'; simulated worlds: {worlds})")
@@ -105,18 +122,19 @@ def missing_for(
             )
     if experts:
         for skill in scenario.skills.values():
-            if skill.kind is SkillKind.MOTION and skill.name not in MOTIONS:
+            if skill.kind is SkillKind.MOTION and skill.name not in motions:
                 missing.append(
-                    f"{skill.mark}: motion '{skill.name}': no scripted expert (motions: {', '.join(MOTIONS)}; "
+                    f"{skill.mark}: motion '{skill.name}': no scripted expert (motions: {', '.join(motions)}; "
                     "or run --policies standin)"
                 )
     for name in episodes:
         skill = scenario.skills[name]
-        if name not in EXPERTS:
-            hint = did_you_mean(name, EXPERTS)
-            missing.append(f"{skill.mark}: skill '{name}': no scripted expert to evaluate ({hint})")
-        if name not in SUCCESS_CHECKS:
-            missing.append(f"{skill.mark}: skill '{name}': no success check to judge it by")
+        if name not in SKILLS:
+            hint = did_you_mean(name, manipulation_experts())
+            missing.append(
+                f"{skill.mark}: skill '{name}': no simulated skill registered (an expert and a success check "
+                f"to evaluate; {hint})"
+            )
     return missing
 
 
@@ -160,8 +178,6 @@ def resolve_scenario(name: str | Path) -> Scenario:
         RhinoError: for a name that is neither a file nor a scenario of ``scenarios/``.
         ScenarioError: when the file is invalid.
     """
-    from rhino_bt.dsl import load_scenario
-
     path = scenario_path(name)
     if not path.is_file() and path.parent == SCENARIO_DIR:
         known = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))

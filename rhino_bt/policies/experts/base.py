@@ -3,13 +3,13 @@
 An expert is a :class:`ScriptedExpert` subclass whose :meth:`ScriptedExpert.plan` is a generator of
 :class:`Phase` objects. Each phase is made when the previous one ends, so it reads the world as it
 is then (object poses from the simulator, inverse kinematics on pinocchio's model through
-:func:`rhino_bt.sim.standin.solve_reach`). A phase moves the commanded joints from where the last
+:func:`rhino_bt.policies.sim_standin.solve_reach`). A phase moves the commanded joints from where the last
 one left them to its target along a minimum-jerk curve whose duration keeps every joint within
 ``speed`` x its velocity limit, then holds the target until its ``until`` condition holds (or
 ``wait_s`` passed).
 
 Progress is the share of phases done, scaled to :data:`PROGRESS_CAP` (below every success
-threshold), and 1.0 once the skill's success check (:data:`rhino_bt.sim.success.SUCCESS_CHECKS`)
+threshold), and 1.0 once the skill's success check (its record's ``success``, :mod:`rhino_bt.policies.sim_skills`)
 holds: the tree's success is the world's success.
 
 **Reactions (the hook for in-skill interruptions).** ``reactions`` is a list of
@@ -32,12 +32,13 @@ import numpy as np
 
 from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import PolicyInput, PolicyOutput
+from rhino_bt.policies.sim_skills import SKILLS
+from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import EMPTY, Skill
 from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP
-from rhino_bt.sim.standin import look_at, solve_reach
-from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World
 
 log = logging.getLogger(__name__)
@@ -244,7 +245,8 @@ class ScriptedExpert:
         self.profile = working_profile(profile)
         self.skill_name = skill_name
         self.human = human
-        self.check = SUCCESS_CHECKS.get(skill_name)
+        record = SKILLS.get(skill_name)
+        self.check = record.success if record is not None else None
         self.pelvis = np.asarray(world.data.xpos[world.model.body("pelvis").id]).copy()
         self.reactions: list[Reaction] = []
         self.reacting: str | None = None
@@ -282,7 +284,7 @@ class ScriptedExpert:
     def reach(self, q: np.ndarray, side: str, point: np.ndarray, iterations: int = 120) -> np.ndarray:
         """``q`` with the ``side`` arm solved to put its palm site at the world ``point``.
 
-        Damped least squares (:func:`rhino_bt.sim.standin.solve_reach`) from ``q`` first, then
+        Damped least squares (:func:`rhino_bt.policies.sim_standin.solve_reach`) from ``q`` first, then
         from a few seed poses when that stalls more than :data:`IK_TOL_M` away; the closest wins.
         """
         target = np.asarray(point, dtype=float) - self.pelvis

@@ -4,7 +4,7 @@ SkillLeaf ends a manipulation when its policy's progress passes the success thre
 (rule 8 of docs/semantics.md). A learned policy has its success head for that, a scripted expert its
 phases; a policy that gives no progress (``None``) would never end but by its timeout. In the
 simulation the world can say instead: :class:`SuccessCheckedPolicy` reports progress 1.0 once
-the skill's success check (:mod:`rhino_bt.sim.success`) holds, 0.0 before.
+the skill's success check (its record's, :mod:`rhino_bt.policies.sim_skills`) holds, 0.0 before.
 
 - A policy that does report progress is passed through untouched.
 - The check compares with a snapshot taken when the skill started (the lamp's state, the stamp
@@ -17,8 +17,9 @@ import numpy as np
 
 from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, PolicyInput, PolicyOutput
+from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.scenario import Skill
-from rhino_bt.sim.success import SUCCESS_CHECKS, SkillStart
+from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World
 
 
@@ -47,7 +48,7 @@ class SuccessCheckedPolicy:
         out = self.inner.step(inputs)
         if out.progress is not None or self._skill is None or self._start is None:
             return out
-        check = SUCCESS_CHECKS.get(self._skill.name)
-        if check is None:
+        record = SKILLS.get(self._skill.name)
+        if record is None:
             return out
-        return PolicyOutput(out.q, 1.0 if check(self.world, self._start) else 0.0, out.phase)
+        return PolicyOutput(out.q, 1.0 if record.success(self.world, self._start) else 0.0, out.phase)

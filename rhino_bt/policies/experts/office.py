@@ -1,7 +1,7 @@
 """Scripted experts for the office scenario's cap and lamp skills.
 
-Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered in
-:data:`EXPERTS`; skills not registered here run the reach stand-in until their expert works.
+Each expert is a :class:`~rhino_bt.policies.experts.base.ScriptedExpert`, registered with its
+success check and the human's part in :data:`SKILLS`.
 
 - ``toggle_lamp``: the left hand, index finger out and the other fingers closed, puts the
   index fingertip over the lamp's push button, pointing down and forward, and presses
@@ -10,13 +10,13 @@ Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert` registered i
   the ``L_index_intermediate`` link) and the finger's direction together: a fist over the
   button meets the lamp's base and pole before the button goes down.
 - ``settle_cap`` (:class:`SettleCap`): the human holds the cap from the start and offers it
-  (``handing_cap``, from ``setup.HUMAN_SCRIPTS``); the right hand comes from above onto the
+  (``handing_cap``, the human's part in its record); the right hand comes from above onto the
   crown's rim, closes (the grasp engages; the human lets go), carries the cap level
-  (:func:`~rhino_bt.sim.experts.base.carry_reach`) over the hat rack, down onto its top, opens.
+  (:func:`~rhino_bt.policies.experts.base.carry_reach`) over the hat rack, down onto its top, opens.
 - ``handover_cap`` (:class:`HandoverCap`): the same grasp on the cap on the rack, lift, hold
   it out at ``give_at`` until the human's reaching hand takes it, open. Its episodes start
-  after its prerequisite settle_cap (:data:`PREREQUISITES`), played with its human part.
-- ``pick_book`` has its own module, :mod:`rhino_bt.sim.experts.book`.
+  after settle_cap (the occupancy graph's way to the cap on the rack), played with its human part.
+- ``pick_book`` has its own module, :mod:`rhino_bt.policies.experts.book`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import (
+from rhino_bt.policies.experts.base import (
     HAND_CLOSED,
     HAND_OPEN,
     Phase,
@@ -35,6 +35,8 @@ from rhino_bt.sim.experts.base import (
     seed_poses,
     solve_arm,
 )
+from rhino_bt.policies.sim_skills import SimSkill, offers, register_all, takes
+from rhino_bt.sim import success
 from rhino_bt.sim.success import RACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
@@ -254,12 +256,10 @@ class HandoverCap(_CapExpert):
         yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {
-    "toggle_lamp": ToggleLamp,
-    "settle_cap": SettleCap,
-    "handover_cap": HandoverCap,
-}
-"""Skill -> its expert, for the skills of this module."""
+SKILLS = register_all(
+    SimSkill("toggle_lamp", ToggleLamp, success.toggle_lamp, reach="lamp_switch"),
+    SimSkill("settle_cap", SettleCap, success.settle_cap, human=offers("handing_cap", "cap", "left"), reach="hat_rack"),
+    SimSkill("handover_cap", HandoverCap, success.handover_cap, human=takes("cap"), reach="hat_rack"),
+)
+"""This module's skills: expert, success check, the human's part, what the stand-in reaches for."""
 
-PREREQUISITES: dict[str, tuple[str, ...]] = {"handover_cap": ("settle_cap",)}
-"""Skill -> the forward skills an episode runs (in the physics) before it can start."""

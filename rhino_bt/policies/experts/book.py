@@ -21,7 +21,7 @@ press**:
   and holds it out there (:attr:`PickBook.give_at`: the desk lamp stands between the shelf and
   the table's centre, and the way over the shelf is the one the lamp's pole and the arm's
   elbow leave clear), saying the offer (``Phase(offer=...)``) until a human hand takes it (the
-  human's ``take`` of the book, from ``setup.HUMAN_SCRIPTS``); then it opens and draws back.
+  human's ``take`` of the book, its record's human part); then it opens and draws back.
 
 Every hand pose is solved for the palm site's position *and* the hand's orientation (palm
 normal and finger direction, weighted least squares on the arm's five joints, so the pose is
@@ -34,7 +34,9 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.sim.experts.base import HAND_OPEN, RAISE_Z, Phase, ScriptedExpert, carry_reach, solve_arm
+from rhino_bt.policies.experts.base import HAND_OPEN, RAISE_Z, Phase, ScriptedExpert, carry_reach, solve_arm
+from rhino_bt.policies.sim_skills import SimSkill, register_all, takes
+from rhino_bt.sim import success
 
 _UP = np.array([0.0, 0.0, 1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
@@ -63,7 +65,7 @@ def reach_pose(
     """``q`` with the ``side`` arm solved to put its palm site at the world ``point``, the palm
     facing ``normal`` and the fingers pointing along ``fingers`` (unit vectors).
 
-    Gauss-Newton (:func:`~rhino_bt.sim.experts.base.solve_arm`) on the position residual and
+    Gauss-Newton (:func:`~rhino_bt.policies.experts.base.solve_arm`) on the position residual and
     ``weight`` x each axis' error, from ``q`` and, when that stalls, from :data:`SEED` (mirrored
     for the right arm); the better fit wins.
 
@@ -197,5 +199,7 @@ class PickBook(ScriptedExpert):
         yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {"pick_book": PickBook}
-"""Skill -> its expert (this module's)."""
+SKILLS = register_all(
+    SimSkill("pick_book", PickBook, success.pick_book, human=takes("book"), reach="book"),
+)
+"""This module's skills: expert, success check, the human's part, what the stand-in reaches for."""

@@ -1,9 +1,9 @@
 """Scripted experts for the dining scenario's plate, brush and tissue skills.
 
-Each expert is a :class:`~rhino_bt.sim.experts.base.ScriptedExpert`; those that work are
-registered in :data:`EXPERTS` (pick_plate_from_table, place_plate_to_stack, brush_with_sponge,
+Each expert is a :class:`~rhino_bt.policies.experts.base.ScriptedExpert`, registered with its
+success check in :data:`SKILLS` (pick_plate_from_table, place_plate_to_stack, brush_with_sponge,
 and the hand-overs get_plate_from_human, handover_plate, pick_tissue). The hand-overs need the
-human's part, which ``run_episode`` plays from ``rhino_bt.sim.experts.setup.HUMAN_SCRIPTS``:
+human's part, declared in their records and played by the episodes of one skill:
 
 - get_plate_from_human: :class:`GetPlateFromHuman` takes the plate the human holds out
   (``handing_plate``, the human holding the plate from the start);
@@ -14,7 +14,7 @@ human's part, which ``run_episode`` plays from ``rhino_bt.sim.experts.setup.HUMA
 The H1 hand hangs its fingers about 7 cm below the palm site, so the plate (a 1.6 cm disc) is
 grasped from above: the fingertips pressed on its top near the rim, then closed (the grasp weld
 engages on that contact). A held object turns with the palm, so
-:func:`~rhino_bt.sim.experts.base.carry_reach` solves for the object's centre (and keeps the
+:func:`~rhino_bt.policies.experts.base.carry_reach` solves for the object's centre (and keeps the
 plate level) instead of the palm.
 """
 
@@ -26,8 +26,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from rhino_bt.backends.base import Observation
-from rhino_bt.scenario import Skill
-from rhino_bt.sim.experts.base import (
+from rhino_bt.policies.experts.base import (
     CARRY_TOL_M,
     HAND_CLOSED,
     HAND_OPEN,
@@ -39,7 +38,10 @@ from rhino_bt.sim.experts.base import (
     carried_centre,
     carry_reach,
 )
-from rhino_bt.sim.experts.manipulation import PlaceExpert, human_hand_points
+from rhino_bt.policies.experts.manipulation import PlaceExpert, human_hand_points
+from rhino_bt.policies.sim_skills import SimSkill, offers, register_all, takes
+from rhino_bt.scenario import Skill
+from rhino_bt.sim import success
 from rhino_bt.sim.success import STACK_TOP_Z
 
 _UP = np.array([0.0, 0.0, 1.0])
@@ -409,19 +411,19 @@ class BrushWithSponge(ScriptedExpert):
         return 1.0 if held >= self.brush_s else PROGRESS_CAP * min(1.0, 0.5 + 0.5 * held / self.brush_s)
 
 
-EXPERTS: dict[str, type[ScriptedExpert]] = {
-    "pick_plate_from_table": PickPlateFromTable,
-    "place_plate_to_stack": PlacePlateToStack,
-    "brush_with_sponge": BrushWithSponge,
-    "get_plate_from_human": GetPlateFromHuman,
-    "handover_plate": HandoverPlate,
-    "pick_tissue": PickTissue,
-}
-"""Skill -> its expert, for the skills of this module whose expert works."""
+SKILLS = register_all(
+    SimSkill("pick_plate_from_table", PickPlateFromTable, success.pick_plate_from_table, reach="plate"),
+    SimSkill("place_plate_to_stack", PlacePlateToStack, success.place_plate_to_stack, reach="plate_stack"),
+    SimSkill("brush_with_sponge", BrushWithSponge, success.brush_with_sponge, reach="plate"),
+    SimSkill(
+        "get_plate_from_human",
+        GetPlateFromHuman,
+        success.get_plate_from_human,
+        human=offers("handing_plate", "plate", "right"),
+        reach="human",
+    ),
+    SimSkill("handover_plate", HandoverPlate, success.handover_plate, human=takes("plate"), reach="human"),
+    SimSkill("pick_tissue", PickTissue, success.pick_tissue, human=takes("tissue"), reach="tissue_box"),
+)
+"""This module's skills: expert, success check, the human's part, what the stand-in reaches for."""
 
-PREREQUISITES: dict[str, tuple[str, ...]] = {
-    "place_plate_to_stack": ("pick_plate_from_table",),
-    "handover_plate": ("pick_plate_from_table",),
-    "brush_with_sponge": ("pick_plate_from_table", "pick_sponge"),
-}
-"""Skill -> the forward skills an episode runs (in the physics) before it can start."""

@@ -1,6 +1,6 @@
 """``rhino-bt eval demos``: a demo script's ``--check`` over layouts, people and perturbation seeds.
 
-One whole run (:func:`rhino_bt.runtime.session.run_sim`, the scripted experts) per
+One whole run (:func:`rhino_bt.eval.rig.run_sim`, the scripted experts) per
 (layout, person, perturbation seed), each checked against the script's ``expect`` block. A whole
 run is where an expert's luck shows: every skill starts from what the ones before left behind,
 so a run that passes on one trajectory and fails on a neighbouring one is a fragile expert, and
@@ -21,7 +21,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TextIO
 
-from rhino_bt.sim.evaluate import progress_bar
+from tqdm import tqdm
+
+from rhino_bt.dsl import load_script
+from rhino_bt.errors import RhinoError
+from rhino_bt.eval.rig import SimOptions, run_sim
+from rhino_bt.eval.support import require_sim
 
 
 @dataclass(frozen=True)
@@ -64,9 +69,6 @@ def run_demo(script_path: str, layout: int, person: int, perturb: int, ood: bool
     Returns:
         The verdict.
     """
-    from rhino_bt.dsl import load_script
-    from rhino_bt.runtime.session import SimOptions, run_sim
-
     script = load_script(script_path)
     assert script.expect is not None  # eval_demos_command checks it before any run
     start = time.monotonic()
@@ -143,10 +145,6 @@ def eval_demos_command(
     Raises:
         RhinoError: when the script has no ``expect`` block to check.
     """
-    from rhino_bt.dsl import load_script
-    from rhino_bt.errors import RhinoError
-    from rhino_bt.sim.support import require_sim
-
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     script = load_script(str(script_path))
@@ -155,11 +153,13 @@ def eval_demos_command(
     require_sim(script.scenario, "eval demos", source=str(script_path), timeline=script.timeline, experts=True)
     total = layouts * people * len(perturbs)
     runs: list[DemoRun] = []
-    for run in run_grid(str(script_path), range(layouts), range(people), list(perturbs), ood, jobs):
-        runs.append(run)
-        progress_bar(len(runs), total, f"{sum(r.passed for r in runs)} passed", err)
-        verdict = "pass" if run.passed else "FAIL: " + brief(run.problems)
-        print(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}", file=out, flush=True)
+    with tqdm(total=total, desc=script.scenario.id, unit="run", file=err, dynamic_ncols=True) as bar:
+        for run in run_grid(str(script_path), range(layouts), range(people), list(perturbs), ood, jobs):
+            runs.append(run)
+            bar.set_postfix_str(f"{sum(r.passed for r in runs)} passed", refresh=False)
+            bar.update()
+            verdict = "pass" if run.passed else "FAIL: " + brief(run.problems)
+            bar.write(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}", file=out)
     runs.sort(key=lambda r: (r.perturb, r.layout, r.person))
     passed = sum(r.passed for r in runs)
     print(f"{script.scenario.id}{' (O.O.D.)' if ood else ''}: {passed} of {total} runs pass --check", file=out)

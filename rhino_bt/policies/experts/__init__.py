@@ -1,0 +1,85 @@
+"""Scripted experts: the policy factory of the simulation, one expert per skill.
+
+Each expert module registers its skills (:mod:`rhino_bt.policies.sim_skills`: the expert,
+the success check, the human's part, what the stand-in reaches for): ``manipulation`` (can,
+sponge, stamp), ``dining``, ``office``, ``book`` (pick_book) and ``motions``. The manipulation
+experts are inverse kinematics on the simulator's object poses, smooth joint-space phases and
+the grasp constraint of :mod:`rhino_bt.sim.grasp`.
+
+:class:`ExpertPolicies` is a :class:`rhino_bt.policies.base.PolicyFactory`:
+
+- a skill with a registered record gets its expert;
+- a manipulation skill **without one** falls back to the reach *stand-in*
+  :class:`rhino_bt.policies.sim_standin.ReachStandInPolicy` (it grasps nothing), with a logging
+  warning once per skill; a motion without one is an error (:func:`rhino_bt.eval.support.missing_for`
+  says so before a run);
+- idle gets :class:`rhino_bt.policies.experts.base.ClearingIdle` (the idle pose, reached without
+  sweeping the table); ``return_policy`` the :class:`rhino_bt.policies.standin.ReturnToStartPolicy`.
+
+The episodes of one skill are in :mod:`rhino_bt.eval.episode`.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from rhino_bt.policies.base import Policy, ReturnPolicy
+from rhino_bt.policies.experts import book, dining, manipulation, motions, office  # noqa: F401  (they register their skills)
+from rhino_bt.policies.experts.base import ClearingIdle
+from rhino_bt.policies.sim_skills import SKILLS, motion_experts
+from rhino_bt.policies.sim_standin import ReachStandInPolicy
+from rhino_bt.policies.standin import ForcedOutcomes, ReturnToStartPolicy
+from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.scenario import Skill, SkillKind
+from rhino_bt.sim.world import World
+
+log = logging.getLogger(__name__)
+_warned: set[str] = set()
+
+__all__ = ["SKILLS", "ExpertPolicies"]
+
+
+class ExpertPolicies:
+    """The experts' policy factory (module docstring).
+
+    Args:
+        world: the simulated world.
+        kinematics: the robot's pinocchio model.
+        profile: the robot profile.
+        human: the ``LeaderHuman`` across the table, or None (the experts' reactions read it).
+        outcomes: the script's forced outcomes (used by the stand-in fallbacks only).
+    """
+
+    def __init__(
+        self,
+        world: World,
+        kinematics: H1Kinematics,
+        profile: RobotProfile,
+        human: Any = None,
+        outcomes: ForcedOutcomes | None = None,
+    ) -> None:
+        self.world = world
+        self.kinematics = kinematics
+        self.profile = profile
+        self.human = human
+        self.outcomes = outcomes
+
+    def policy_for(self, skill: Skill) -> Policy:
+        """The policy that runs ``skill``."""
+        if skill.kind is SkillKind.IDLE:
+            return ClearingIdle(self.world, self.kinematics, self.profile, skill.name, self.human)
+        record = SKILLS.get(skill.name)
+        if record is not None:
+            return record.expert(self.world, self.kinematics, self.profile, skill.name, self.human)
+        if skill.kind is SkillKind.MOTION:
+            raise KeyError(f"no motion expert for {skill.name!r}; motions: {', '.join(motion_experts())}")
+        if skill.name not in _warned:
+            _warned.add(skill.name)
+            log.warning("no scripted expert for %r yet: running the reach stand-in", skill.name)
+        return ReachStandInPolicy(self.world, self.kinematics, self.profile, self.outcomes)
+
+    def return_policy(self, skill: Skill) -> ReturnPolicy:
+        """The return to the pose saved when ``skill`` started."""
+        return ReturnToStartPolicy(self.profile)
