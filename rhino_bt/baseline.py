@@ -46,7 +46,6 @@ from enum import Enum
 
 import numpy as np
 
-from rhino_bt.backends.base import Command, Observation
 from rhino_bt.compile import RETURN_SUCCESS
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.nodes.blackboard import TickClock
@@ -65,6 +64,7 @@ from rhino_bt.scenario import (
     SkillResult,
     SuccessSpec,
 )
+from rhino_bt.signals import Command, Observation
 
 _EPS = 1e-9
 _MAX_HANDOVERS = 4
@@ -239,12 +239,11 @@ class AlgorithmOneMachine:
                 planner.finish_request()  # a failed step drops the rest of the plan (rule 8)
                 self.mode = Mode.STOPPED
                 return False
-            planner.plan.pop(0)
-            if not planner.plan:
+            head = planner.advance()
+            if head is None:
                 planner.finish_request()  # served
                 self.mode = Mode.STOPPED
                 return False
-            head = planner.skill(planner.plan[0])
             if not planner.occupancy.meets(head.precondition) and not self._make_plan(owner):
                 self.mode = Mode.STOPPED
                 return False

@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 from rhino_bt import dsl
-from rhino_bt.backends.base import Command, Observation
 from rhino_bt.backends.h1_dds.crc import lowcmd_crc
 from rhino_bt.baseline import AlgorithmOneMachine
 from rhino_bt.compile import compile_tree
@@ -53,6 +52,7 @@ from rhino_bt.runtime.loop import Tickable
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import SafetyParams, Scenario, Script
+from rhino_bt.signals import Command, Observation
 
 TARGET_TREE_P99_US = 300.0
 TARGET_RATIO = 3.0
@@ -602,8 +602,8 @@ def measure_dds(samples: int = 500, rate_hz: float = 100.0, timeout_s: float = 0
     # cyclonedds is an optional extra (h1): imported only when bench --dds runs
     from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 
-    from rhino_bt.backends.h1_dds.dds import DdsNode, latest
-    from rhino_bt.backends.h1_dds.messages import TOPIC_LOWCMD, TOPIC_LOWSTATE, LowCmd_, LowState_
+    from rhino_bt.backends.h1_dds.dds import DdsNode, latest  # needs cyclonedds (the h1 extra)
+    from rhino_bt.backends.h1_dds.messages import TOPIC_LOWCMD, TOPIC_LOWSTATE, LowCmd_, LowState_  # cyclonedds
 
     bridge = subprocess.Popen(
         [sys.executable, "-m", "rhino_bt.cli", "sim-bridge", "--world", "dining", "--domain",

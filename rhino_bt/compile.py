@@ -7,7 +7,7 @@ intention leads to which skill through which guard, resolver and interrupt::
     ├── SafetySupervisor                                  every tick
     └── Sequence "task"
         ├── AcceptIntention                               rules 1-5
-        └── IntentionSwitch "react"                       one branch per intention case
+        └── IntentionSelector "react"                     the branch whose guard holds
             ├── Sequence "pointing_can -> pick_can"
             │   ├── IntentionGuard "pointing_can"
             │   └── OccupancyResolver "pick_can needs [any, empty]"
@@ -19,7 +19,9 @@ intention leads to which skill through which guard, resolver and interrupt::
             │   └── OccupancyResolver "brush_with_sponge needs [plate, sponge]"
             │       ├── ...  one child per possible prerequisite
             │       └── SkillLeaf "brush_with_sponge"
-            └── SkillLeaf "idle"
+            └── Sequence "nobody -> idle"
+                ├── IdleGuard "no intention owns the robot"
+                └── SkillLeaf "idle"
 
 Cancel intentions have no branch: accepting one leaves no owner, and idle runs (``rhino-bt
 render`` draws a note on AcceptIntention that says so).
@@ -29,24 +31,26 @@ handle on it (write a tick's inputs, tick, read the command).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import py_trees
 
-from rhino_bt.backends.base import Command, Observation
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.nodes import blackboard
 from rhino_bt.nodes.accept import AcceptIntention
-from rhino_bt.nodes.guard import IntentionGuard
+from rhino_bt.nodes.composites import Sequence
+from rhino_bt.nodes.guard import IdleGuard, IntentionGuard
 from rhino_bt.nodes.interrupt import ReverseSkillInterrupt
 from rhino_bt.nodes.planner import PlannerState, Role
 from rhino_bt.nodes.resolver import OccupancyResolver, SkillNode
 from rhino_bt.nodes.safety import KeyPoints, SafetyGuard, SafetyReport, SafetySupervisor
+from rhino_bt.nodes.selector import IntentionSelector
 from rhino_bt.nodes.skill import SkillLeaf
-from rhino_bt.nodes.switch import IntentionSwitch
 from rhino_bt.occupancy import OccupancyGraph
 from rhino_bt.policies.base import LoadsCheckpoints, Policy, PolicyFactory, ReturnPolicy, verify_checkpoints
 from rhino_bt.scenario import HANDS, IDLE, Condition, OnInterrupt, Scenario, Skill, SuccessSpec
+from rhino_bt.signals import Command, Observation
 
 RETURN_SUCCESS = SuccessSpec(threshold=0.999, warmup_s=0.0)
 """Return-to-start ends when the saved pose is reached, with no warm-up."""
@@ -66,6 +70,47 @@ def case_label(intention: str, when: Condition) -> str:
     return intention + "[" + ", ".join(f"{k}: {v}" for k, v in when.items()) + "]"
 
 
+class BehaviourTree(py_trees.trees.BehaviourTree):
+    """py_trees' tree manager over a compiled root: visitors, tick handlers, snapshots, displays.
+
+    - Ticks as py_trees' own ``BehaviourTree.tick`` does: pre-tick handlers, each visitor's
+      ``initialise``, the root's tick with every ticked node shown to the visitors, the full
+      visitors over the whole tree, ``finalise``, post-tick handlers, ``count``.
+    - The walk over the whole tree is skipped when no visitor is a full one: at 30 Hz next to
+      a controller there is no tick to spend on a walk nobody reads.
+    """
+
+    def tick(
+        self,
+        pre_tick_handler: Callable[[py_trees.trees.BehaviourTree], None] | None = None,
+        post_tick_handler: Callable[[py_trees.trees.BehaviourTree], None] | None = None,
+    ) -> None:
+        """One tick of the root (see the class docstring)."""
+        if pre_tick_handler is not None:
+            pre_tick_handler(self)
+        for handler in self.pre_tick_handlers:
+            handler(self)
+        visitors = self.visitors
+        for visitor in visitors:
+            visitor.initialise()
+        ticked = [visitor for visitor in visitors if not visitor.full]
+        for node in self.root.tick():
+            for visitor in ticked:
+                node.visit(visitor)
+        full = [visitor for visitor in visitors if visitor.full]
+        if full:
+            for node in self.root.iterate():
+                for visitor in full:
+                    node.visit(visitor)
+        for visitor in visitors:
+            visitor.finalise()
+        for handler in self.post_tick_handlers:
+            handler(self)
+        if post_tick_handler is not None:
+            post_tick_handler(self)
+        self.count += 1
+
+
 @dataclass
 class CompiledTree:
     """A compiled scenario: the py_trees root and the runtime's handle on its blackboard.
@@ -83,6 +128,8 @@ class CompiledTree:
     planner: PlannerState
 
     def __post_init__(self) -> None:
+        self.tree = BehaviourTree(self.root)
+        """py_trees' manager of the root: add visitors (``SnapshotVisitor``) and handlers here."""
         self._io = blackboard.Ports(
             "runtime",
             self.namespace,
@@ -106,8 +153,7 @@ class CompiledTree:
         io.observation.set(observation)
         io.intent.set(reading)
         io.command.set(None)
-        for _ in self.root.tick():
-            pass
+        self.tree.tick()
         command: Command | None = io.command.get()
         return command
 
@@ -193,7 +239,7 @@ class _Builder:
             self.namespace,
         )
         guard = IntentionGuard(intention, case, label, self.namespace)
-        return py_trees.composites.Sequence(f"{label} -> {target.name}", memory=False, children=[guard, resolver])
+        return Sequence(f"{label} -> {target.name}", [guard, resolver])
 
     def build(self, key_points: KeyPoints | None) -> CompiledTree:
         branches: dict[tuple[str, int], py_trees.behaviour.Behaviour] = {}
@@ -204,19 +250,19 @@ class _Builder:
                 branches[(name, index)] = self.branch(name, index)
         idle_skill = self.scenario.skills[IDLE]
         idle = SkillLeaf(idle_skill, self.policy(idle_skill), self.namespace, role=Role.IDLE)
-        react = IntentionSwitch(branches, idle, "react", self.namespace)
+        idle_branch = Sequence("nobody -> idle", [IdleGuard(self.namespace), idle])
+        react = IntentionSelector(branches, idle_branch, "react", self.namespace)
         return self.guarded(react, key_points)
 
     def guarded(self, react: py_trees.behaviour.Behaviour, key_points: KeyPoints | None) -> CompiledTree:
         """The safety guard over the task: acceptance of intentions, then ``react``."""
-        task = py_trees.composites.Sequence(
-            "task", memory=False, children=[AcceptIntention(self.namespace), react]
-        )
+        task = Sequence("task", [AcceptIntention(self.namespace), react])
         supervisor = SafetySupervisor(self.scenario.safety, self.namespace, key_points)
         root = SafetyGuard(supervisor, task, self.scenario.id, self.namespace)
         planner = PlannerState(self.scenario, self.graph)
         writer = blackboard.client("compile", self.namespace, write=(blackboard.PLANNER,))
         writer.planner = planner
+        writer.unregister(clear=False)  # the planner stays; the one-off writer goes
         return CompiledTree(self.scenario, root, self.namespace, planner)
 
 

@@ -33,13 +33,13 @@ from rhino_bt.compile import CompiledTree, compile_tree
 from rhino_bt.dsl import load_scenario
 from rhino_bt.errors import RhinoError
 from rhino_bt.nodes.accept import AcceptIntention
-from rhino_bt.nodes.guard import IntentionGuard
+from rhino_bt.nodes.guard import IdleGuard, IntentionGuard
 from rhino_bt.nodes.interrupt import ReverseSkillInterrupt
 from rhino_bt.nodes.planner import Role
 from rhino_bt.nodes.resolver import OccupancyResolver
 from rhino_bt.nodes.safety import SafetyGuard, SafetySupervisor
+from rhino_bt.nodes.selector import IntentionSelector
 from rhino_bt.nodes.skill import SkillLeaf
-from rhino_bt.nodes.switch import IntentionSwitch
 from rhino_bt.occupancy import OccupancyGraph, State, initial_state, successors
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import H1, PROFILES
@@ -79,8 +79,9 @@ STYLES: dict[str, NodeStyle] = {
     "SafetySupervisor": NodeStyle("SafetySupervisor\nevery tick", "octagon", "#ff6b6b"),
     "Sequence": NodeStyle("Sequence", "box", "#ffc078"),
     "AcceptIntention": NodeStyle("AcceptIntention\nrules 1-5", "cds", "#a5d8ff"),
-    "IntentionSwitch": NodeStyle("IntentionSwitch\none branch per case", "doubleoctagon", "#66d9e8"),
+    "IntentionSelector": NodeStyle("IntentionSelector\nthe branch whose guard holds", "doubleoctagon", "#66d9e8"),
     "IntentionGuard": NodeStyle("IntentionGuard\ncondition", "ellipse", "#d0bfff"),
+    "IdleGuard": NodeStyle("IdleGuard\ncondition: no owner", "ellipse", "#dee2e6"),
     "OccupancyResolver": NodeStyle("OccupancyResolver\nprerequisites, target", "hexagon", "#8ce99a"),
     "ReverseSkillInterrupt": NodeStyle("ReverseSkillInterrupt\nmulti-tick undo", "trapezium", "#ffa8a8"),
     "SkillLeaf.manipulation": NodeStyle("SkillLeaf\nmanipulation", "box", "#74c0fc", "rounded,filled"),
@@ -119,8 +120,9 @@ def style_key(node: py_trees.behaviour.Behaviour) -> str | None:
         SafetyGuard,
         SafetySupervisor,
         AcceptIntention,
-        IntentionSwitch,
+        IntentionSelector,
         IntentionGuard,
+        IdleGuard,
         OccupancyResolver,
         ReverseSkillInterrupt,
         py_trees.composites.Sequence,

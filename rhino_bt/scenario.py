@@ -26,7 +26,6 @@ from enum import Enum
 from types import MappingProxyType
 
 from rhino_bt.errors import Mark
-from rhino_bt.worlds import WORLDS
 
 HANDS: tuple[str, str] = ("left", "right")
 """The hands, in the paper's ``[L, R]`` order."""
@@ -251,6 +250,10 @@ class SafetyParams:
     perception_timeout_frames: int = 3
 
 
+DEFAULT_RATE_HZ = 30.0
+"""The tick rate of a scenario that names none (the paper's 30 Hz)."""
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A whole scenario, validated, with defaults applied.
@@ -276,7 +279,7 @@ class Scenario:
     title: str = ""
     robot: str = "h1"
     world: str = ""
-    rate_hz: float = 30.0
+    rate_hz: float = DEFAULT_RATE_HZ
     hands: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType({}))
     state: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: MappingProxyType({}))
     initial: Mapping[str, str] = field(default_factory=frozen_map)
@@ -349,19 +352,11 @@ class OutcomeEvent:
     mark: Mark = field(default=Mark("<default>"), compare=False)
 
 
-DISTURB_OBJECTS: Mapping[str, tuple[str, str]] = MappingProxyType(
-    {kind: (obj, world.name) for world in WORLDS.values() for kind, obj in world.disturbances.items()}
-)
-"""Disturbance -> (the object it acts on, the world that has it), from :data:`rhino_bt.worlds.WORLDS`."""
-
-DISTURB_KINDS: tuple[str, ...] = tuple(DISTURB_OBJECTS)
-"""The disturbances a script's human can make (``disturb:`` events), in every world."""
-
-
 @dataclass(frozen=True)
 class DisturbEvent:
     """The human disturbs the robot's work from ``t``: ``kind`` for ``hold_s`` seconds.
 
+    The kinds each simulated world offers are in :data:`rhino_bt.worlds.DISTURB_OBJECTS`.
     ``take_can`` and ``snatch_sponge``: the human reaches for the object, takes it, holds it
     for ``hold_s`` and puts it back where it was. ``cover_paper``: a hand lies on the paper for
     ``hold_s``. ``touch_plate``: a fingertip touches the plate for ``hold_s``. The reach to the
@@ -373,12 +368,6 @@ class DisturbEvent:
     hold_s: float = 2.0
     mark: Mark = field(default=Mark("<default>"), compare=False)
 
-
-TAKE_OBJECTS: Mapping[str, str] = MappingProxyType(
-    {obj: world.name for world in WORLDS.values() for obj in world.takes}
-)
-"""What the robot hands to the human, so what a script's human can take (``take:`` events) ->
-the world that has it (from :data:`rhino_bt.worlds.WORLDS`)."""
 
 TAKE_WITHIN_S = 10.0
 """How long a ``take`` event's human waits for the robot's offer by default (s)."""

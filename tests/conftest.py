@@ -23,13 +23,13 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from textwrap import dedent
-from typing import Any
+from types import ModuleType
+from typing import Any, NoReturn
 from unittest import mock
 
 import numpy as np
 import pytest
 
-from rhino_bt.backends.base import Command, Observation
 from rhino_bt.backends.dry import DryBackend
 from rhino_bt.dsl import parse_scenario, parse_script
 from rhino_bt.nodes.planner import SkillRun
@@ -37,6 +37,7 @@ from rhino_bt.runtime.log import read_log
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import Scenario, Script
+from rhino_bt.signals import Command, Observation
 
 EXPERT_PERTURBATION = 1
 """The perturbation seed the per-skill expert tests run under (rhino_bt.sim.perturb): an expert
@@ -264,3 +265,38 @@ def sim_rig(scenario: str, seed: int, ood: bool = False, person: int | None = No
     return build_rig(
         resolve_scenario(scenario), layout=seed, person=seed % 4 if person is None else person, ood=ood, holding={}
     )
+
+
+DDS_INSTALL = "bash rhino_bt/backends/h1_dds/install.sh (the h1 extra; docs/robot.md)"
+"""How to install Cyclone DDS, for :func:`import_or_missing`."""
+
+
+def on_ci() -> bool:
+    """Whether this run is CI's (``CI=true``, as .ci/run and CI services set it)."""
+    return os.environ.get("CI", "").strip().lower() in {"1", "true", "yes"}
+
+
+def missing_dependency(reason: str) -> NoReturn:
+    """A dependency the test needs (OpenGL, Cyclone DDS, Graphviz) is not there: ``reason`` says which.
+
+    Skips the test (or, called at module level, the module); under ``CI=true`` fails it instead
+    (at module level: a collection error), since CI installs every dependency and a test that
+    skipped there would let a broken install pass untested. Every test that skips for a missing
+    dependency goes through here.
+    """
+    __tracebackhide__ = True  # reports name the test's line, not this one
+    if on_ci():
+        pytest.fail(f"{reason} (CI=true: a missing dependency fails the run instead of skipping)", pytrace=False)
+    pytest.skip(reason, allow_module_level=True)
+
+
+def import_or_missing(name: str, install: str) -> ModuleType:
+    """``import name``, or :func:`missing_dependency` saying how to ``install`` it."""
+    __tracebackhide__ = True
+    import importlib
+
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        problem = str(exc)
+    missing_dependency(f"{name} is not importable ({problem}); install it with {install}")

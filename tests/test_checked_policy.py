@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.dsl import load_scenario
 from rhino_bt.eval.checked import SuccessCheckedPolicy
 from rhino_bt.policies.base import PolicyInput, PolicyOutput
 from rhino_bt.robots.h1 import H1
 from rhino_bt.scenario import Skill
+from rhino_bt.signals import Observation, RobotState
 from rhino_bt.sim.world import build_world
 
 OFFICE = Path(__file__).resolve().parent.parent / "scenarios" / "office.yaml"

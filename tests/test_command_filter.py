@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rhino_bt.backends.base import Command
 from rhino_bt.robots.h1 import GROUPS, H1
 from rhino_bt.runtime.command_filter import CommandFilter, FilterAction
+from rhino_bt.signals import Command
 
 DT = 1.0 / 30.0
 ARMS = np.r_[GROUPS["left_arm"].slice, GROUPS["right_arm"].slice]

@@ -17,8 +17,9 @@ from functools import cache
 from pathlib import Path
 
 import pytest
+from conftest import DDS_INSTALL, import_or_missing
 
-pytest.importorskip("cyclonedds")
+import_or_missing("cyclonedds", DDS_INSTALL)
 
 ROOT = Path(__file__).resolve().parent.parent
 CLI = f"{sys.executable} -m rhino_bt.cli"
@@ -168,7 +169,7 @@ def test_dry_run_reads_and_sends_nothing(tmp_path: Path) -> None:
 WATCHDOG = """
 import json, time
 import numpy as np
-from rhino_bt.backends.base import Command
+from rhino_bt.signals import Command
 from rhino_bt.backends.h1_dds.backend import DdsSettings, H1DdsBackend
 from rhino_bt.backends.h1_dds.dds import DdsNode
 from rhino_bt.backends.h1_dds.messages import TOPIC_LOWCMD, LowCmd_
@@ -225,7 +226,7 @@ def test_ramp_watchdog_and_release(tmp_path: Path) -> None:
 GRAVITY = """
 import json, time
 import numpy as np
-from rhino_bt.backends.base import Command
+from rhino_bt.signals import Command
 from rhino_bt.backends.h1_dds.backend import DdsSettings, H1DdsBackend
 from rhino_bt.robots import h1
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import DDS_INSTALL, import_or_missing
 
 from rhino_bt.robots import h1
 
-cyclonedds = pytest.importorskip("cyclonedds")
+cyclonedds = import_or_missing("cyclonedds", DDS_INSTALL)
 
 from rhino_bt.backends.h1_dds import messages as M  # noqa: E402
 from rhino_bt.backends.h1_dds.crc import LOWCMD_LAYOUT, lowcmd_crc, pack_lowcmd, pack_lowstate  # noqa: E402

@@ -9,7 +9,6 @@ import py_trees
 import pytest
 from conftest import scenario_of
 
-from rhino_bt.backends.base import HumanObservation, Observation, RobotState
 from rhino_bt.compile import compile_tree
 from rhino_bt.dsl import load_script
 from rhino_bt.intent.debouncer import IntentReading
@@ -18,6 +17,7 @@ from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import H1, idle_pose
 from rhino_bt.runtime.log import WALL_CLOCK_FIELDS, read_log
 from rhino_bt.runtime.session import run_dry
+from rhino_bt.signals import HumanObservation, Observation, RobotState
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMOS = sorted((ROOT / "scenarios" / "scripts").glob("*_demo.yaml"))

@@ -12,6 +12,7 @@ import pytest
 from rhino_bt import cli
 from rhino_bt.dsl import load_scenario
 from rhino_bt.eval import experts as E
+from rhino_bt.eval.episode import run_episode
 from rhino_bt.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -68,9 +69,6 @@ def test_cli_help_teaches_by_example(capsys: pytest.CaptureFixture[str]) -> None
 
 
 def test_real_episode_runs_one_layout(tmp_path: Path) -> None:
-    setup = pytest.importorskip("rhino_bt.eval.episode")
-    if not hasattr(setup, "run_episode"):
-        pytest.skip("run_episode is not there yet")
     scenario = load_scenario(ROOT / "scenarios" / "dining.yaml")
-    rows = E.evaluate(scenario, setup.run_episode, layouts=1, people=1, skills=["pick_can"])
+    rows = E.evaluate(scenario, run_episode, layouts=1, people=1, skills=["pick_can"])
     assert rows[0].skill == "pick_can" and rows[0].n == 1

@@ -94,9 +94,9 @@ def test_idle_keeps_a_held_plate_where_the_clearing_left_it() -> None:
     # hang the arm and bring the plate's rim down onto the table's edge; idle keeps it up
     import numpy as np
 
-    from rhino_bt.backends.base import Command
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
     from rhino_bt.policies.base import PolicyInput
+    from rhino_bt.signals import Command
     from rhino_bt.sim.layout import TABLE_TOP
 
     kin = H1Kinematics()
@@ -133,10 +133,10 @@ def test_idle_brings_a_tucked_arm_down_behind_the_table_edge() -> None:
     # took the sponge beside it; idle first goes down along a line behind the edge
     import numpy as np
 
-    from rhino_bt.backends.base import Command
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
     from rhino_bt.policies.base import PolicyInput
     from rhino_bt.policies.experts.base import TABLE_EDGE_X
+    from rhino_bt.signals import Command
     from rhino_bt.sim.layout import TABLE_TOP
 
     kin = H1Kinematics()

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from conftest import EXPERT_PERTURBATION, sim_rig
 
-from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.eval.episode import prepare_start, prerequisites, run_episode, run_skill
 from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.policies.base import PolicyInput
@@ -18,6 +17,7 @@ from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.scenario import DisturbEvent, IntentionEvent
+from rhino_bt.signals import Observation, RobotState
 from rhino_bt.sim.human import LeaderHuman, Person
 from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World, build_world

@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.policies.base import PolicyInput
 from rhino_bt.policies.experts import ExpertPolicies
 from rhino_bt.policies.experts.base import HAND_CLOSED, HAND_OPEN
 from rhino_bt.robots.h1 import H1
 from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.signals import Observation, RobotState
 from rhino_bt.sim.grasp import CLOSE_CMD, CLOSE_MEAS, OPEN_CMD
 from rhino_bt.sim.world import TIMESTEP, World, build_world
 

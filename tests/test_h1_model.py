@@ -9,6 +9,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is imported: headless
 import mujoco
 import numpy as np
 import pytest
+from conftest import missing_dependency
 
 from rhino_bt.robots import h1
 from rhino_bt.robots.h1_model import MIMICS, MODEL_PATH, PELVIS_HEIGHT, model_xml
@@ -138,7 +139,7 @@ def test_head_camera_renders_rgb_and_depth(model: mujoco.MjModel) -> None:
     try:
         renderer = mujoco.Renderer(model, 120, 160)
     except Exception as exc:  # no GL on this machine
-        pytest.skip(f"no offscreen GL: {exc}")
+        missing_dependency(f"no offscreen GL (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): {exc}")
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     renderer.update_scene(data, camera="head_rgb")

@@ -42,8 +42,8 @@ def test_the_human_keeps_offering_while_a_robot_palm_is_near() -> None:
 def test_a_safety_hold_keeps_what_the_robot_holds_out_held_out() -> None:
     # the person's hand that comes to take the tissue is inside the safety distance: the guard
     # holds the arm, the hand-over expert is not stepped, and the offer must not lapse
-    from rhino_bt.backends.base import Command
     from rhino_bt.backends.mujoco_sim import MujocoSimBackend
+    from rhino_bt.signals import Command
 
     for hold, offered in ((True, True), (False, False)):
         world = build_world("dining", seed=0)

@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from rhino_bt.backends.base import Observation, RobotState
 from rhino_bt.policies.base import PolicyInput
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.scenario import IntentionEvent
+from rhino_bt.signals import Observation, RobotState
 
 GESTURE = {
     "shake_hands": "shaking_hand",

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pydot
 import pytest
+from conftest import missing_dependency
 
 from rhino_bt import render
 from rhino_bt.compile import case_label
@@ -188,8 +189,9 @@ def test_missing_graphviz(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsy
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz's dot is not installed")
 def test_svg_rendering(tmp_path: Path) -> None:
+    if shutil.which("dot") is None:
+        missing_dependency("Graphviz's dot is not installed (apt-get install graphviz)")
     assert render.render_command(_args(scenario=str(DINING), output=str(tmp_path), format="svg")) == 0
     svg = (tmp_path / "dining.svg").read_text(encoding="utf-8")
     assert "<svg" in svg

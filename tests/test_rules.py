@@ -24,13 +24,13 @@ from conftest import (
     timeout_ticks,
 )
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.compile import CompiledTree, compile_tree
 from rhino_bt.nodes.planner import Unserved
 from rhino_bt.policies.base import Policy, PolicyFactory, PolicyInput, PolicyOutput
 from rhino_bt.robots.h1 import GROUPS, idle_pose
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.scenario import Scenario, Skill
+from rhino_bt.signals import Observation
 
 STABLE, INTERRUPT, CANCEL, COOLDOWN = 20, 30, 20, 30
 NOMINAL = 3.0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.backends.dry import DryBackend
 from rhino_bt.compile import compile_tree
 from rhino_bt.dsl import load_script
@@ -17,6 +16,7 @@ from rhino_bt.runtime.clock import SimClock, WallClock
 from rhino_bt.runtime.log import read_log
 from rhino_bt.runtime.loop import TickLoop
 from rhino_bt.runtime.session import run_dry
+from rhino_bt.signals import Observation
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "scenarios" / "scripts" / "dining_demo.yaml"

@@ -11,13 +11,13 @@ from unittest import mock
 
 import numpy as np
 
-from rhino_bt.backends.base import Command, Observation
 from rhino_bt.backends.mujoco_sim import MujocoSimBackend
 from rhino_bt.dsl import parse_script
 from rhino_bt.eval.rig import SimOptions, run_sim
 from rhino_bt.robots.h1 import H1
 from rhino_bt.runtime.log import read_log
 from rhino_bt.runtime.summary import RunSummary
+from rhino_bt.signals import Command, Observation
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from conftest import Harness
 
-from rhino_bt.backends.base import HumanObservation, Observation, RobotState
 from rhino_bt.compile import compile_tree
 from rhino_bt.dsl import load_scenario
 from rhino_bt.intent.debouncer import IntentReading
@@ -18,6 +17,7 @@ from rhino_bt.nodes.safety import HAND_POINT_KINDS, HUMAN_POINT_NAMES, SafetyMon
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import H1, KEY_POINT_NAMES
 from rhino_bt.scenario import SafetyParams
+from rhino_bt.signals import HumanObservation, Observation, RobotState
 
 ROOT = Path(__file__).resolve().parent.parent
 PARAMS = SafetyParams(threshold_m=0.10, resume_margin_m=0.02, resume_frames=5, perception_timeout_frames=3)

@@ -146,12 +146,12 @@ def test_a_handshake_with_the_hand_that_carries_the_book_takes_nothing() -> None
     # the human shakes hands with the hand that holds the book it was given: the robot's
     # fingers close on the book as well, but the human does not let go of what it does not
     # hold out (only a handing gesture's object passes to a closing robot hand)
-    from rhino_bt.backends.base import Observation, RobotState
     from rhino_bt.policies.base import PolicyInput
     from rhino_bt.policies.experts.motions import motion_expert
     from rhino_bt.robots.h1 import H1
     from rhino_bt.robots.kinematics import H1Kinematics
     from rhino_bt.scenario import IntentionEvent
+    from rhino_bt.signals import Observation, RobotState
     from rhino_bt.sim.human import Person
     from rhino_bt.sim.world import build_world
 

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import missing_dependency
 
 from rhino_bt.robots.h1 import KEY_POINT_NAMES
 
@@ -58,7 +59,9 @@ def test_markers_turn_red_when_unsafe_at_the_projected_key_point(scene: tuple[An
     try:
         renderer = SideBySideRenderer(model, ("overview",), WIDTH, HEIGHT, marker_radius=0.05)
     except VideoError as exc:
-        pytest.skip(str(exc))
+        if "no OpenGL context" not in str(exc):
+            raise
+        missing_dependency(str(exc))
     try:
         safe = renderer.render(data)
         unsafe = renderer.render(data, unsafe=True)

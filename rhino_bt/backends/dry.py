@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhino_bt.backends.base import Command, HumanObservation, Observation, RobotState
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import HandNearEvent, PerceptionLostEvent, Script
+from rhino_bt.signals import Command, HumanObservation, Observation, RobotState
 
 _SHOULDER = {"left": np.array([0.0, 0.2, 0.45]), "right": np.array([0.0, -0.2, 0.45])}
 _FOREARM = np.array([0.3, 0.0, -0.25])

@@ -28,9 +28,9 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from rhino_bt.backends.base import Command, HumanObservation, Observation, RobotState
 from rhino_bt.errors import RhinoError
 from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.signals import Command, HumanObservation, Observation, RobotState
 from rhino_bt.sim.world import World
 
 _DIVERGENCE_WARNINGS = (

@@ -13,8 +13,6 @@ from rhino_bt.dsl.reader import Entry, Reader, describe
 from rhino_bt.dsl.scenario_reader import Domains, read_assignment
 from rhino_bt.errors import Diagnostic, Mark, did_you_mean
 from rhino_bt.scenario import (
-    DISTURB_OBJECTS,
-    TAKE_OBJECTS,
     TAKE_WITHIN_S,
     DisturbEvent,
     Expectation,
@@ -30,6 +28,7 @@ from rhino_bt.scenario import (
     TakeEvent,
     TimelineEvent,
 )
+from rhino_bt.worlds import DISTURB_OBJECTS, TAKE_OBJECTS
 
 SCRIPT_KEYS = ("scenario", "duration_s", "people", "timeline", "expect")
 EVENT_KINDS = ("intention", "hand_near_s", "perception_lost_s", "outcome", "disturb", "take")

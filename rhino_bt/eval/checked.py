@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, PolicyInput, PolicyOutput
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.scenario import Skill
+from rhino_bt.signals import Observation
 from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World
 

@@ -23,9 +23,8 @@ class AcceptIntention(RhinoBehaviour):
     """
 
     def __init__(self, namespace: str) -> None:
-        super().__init__("AcceptIntention", namespace)
-        self.bb = blackboard.Ports(
-            self.name, namespace, read=(blackboard.PLANNER, blackboard.INTENT, blackboard.CLOCK)
+        super().__init__(
+            "AcceptIntention", namespace, read=(blackboard.PLANNER, blackboard.INTENT, blackboard.CLOCK)
         )
 
     def update(self) -> Status:

@@ -9,7 +9,7 @@ order, with the same statuses.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 
 import py_trees
 from py_trees.common import Status
@@ -23,12 +23,21 @@ class RhinoBehaviour(py_trees.behaviour.Behaviour):
     Args:
         name: the node's name, as DOT and logs show it.
         namespace: the tree's blackboard namespace.
+        read: the blackboard keys the node reads (its ports).
+        write: the keys it writes.
     """
 
-    def __init__(self, name: str, namespace: str) -> None:
+    def __init__(
+        self,
+        name: str,
+        namespace: str,
+        *,
+        read: Iterable[str] = (blackboard.PLANNER,),
+        write: Iterable[str] = (),
+    ) -> None:
         super().__init__(name)
         self.namespace = namespace
-        self.bb = blackboard.Ports(name, namespace, read=(blackboard.PLANNER,))
+        self.bb = blackboard.Ports(name, namespace, read=read, write=write)
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         """py_trees' tick: initialise if not running, update, stop when done, yield self."""
@@ -41,7 +50,10 @@ class RhinoBehaviour(py_trees.behaviour.Behaviour):
         yield self
 
     def stop(self, new_status: Status = Status.INVALID) -> None:
-        """py_trees' stop: terminate, take the new status, reset the tick iterator."""
+        """py_trees' stop: terminate, take the new status.
+
+        py_trees also renews ``self.iterator`` here; nothing in py_trees reads it any more (its
+        ``tick_once`` ticks afresh), and a guard that fails is stopped on every tick.
+        """
         self.terminate(new_status)
         self.status = new_status
-        self.iterator = self.tick()

@@ -6,12 +6,12 @@ runtime writes the inputs of a tick, the nodes write the outputs.
 
 Keys, relative to the tree's namespace:
 
-- ``observation`` (runtime -> nodes): the backend's :class:`~rhino_bt.backends.base.Observation`.
+- ``observation`` (runtime -> nodes): the backend's :class:`~rhino_bt.signals.Observation`.
 - ``intent`` (runtime -> nodes): the debouncer's :class:`~rhino_bt.intent.debouncer.IntentReading`.
 - ``clock`` (runtime -> nodes): :class:`TickClock`, this tick's number, time and period.
 - ``planner`` (compile -> nodes): the shared :class:`~rhino_bt.nodes.planner.PlannerState`.
 - ``safety`` (SafetySupervisor -> everyone): the :class:`~rhino_bt.nodes.safety.SafetyReport`.
-- ``command`` (nodes -> runtime): this tick's :class:`~rhino_bt.backends.base.Command`.
+- ``command`` (nodes -> runtime): this tick's :class:`~rhino_bt.signals.Command`.
 """
 
 from __future__ import annotations
@@ -72,25 +72,34 @@ def client(
     return bb
 
 
+class BlackboardAccessError(AttributeError):
+    """A node wrote a key it registered for reading only (a bug in the node, not in the input)."""
+
+
 class Port:
     """One key of a node's blackboard client, fast enough for the 30 Hz path.
 
-    The key is registered with the node's py_trees client, so blackboard views show who reads
-    and writes what. Reads and writes go straight to the blackboard's storage unless py_trees'
-    activity stream is on (for debugging), in which case they go through the client and are
-    recorded as usual.
+    - The key is registered with the node's py_trees client, READ or WRITE, so py_trees'
+      blackboard views show who reads and writes what.
+    - ``get`` and ``set`` go straight to the blackboard's storage unless py_trees' activity
+      stream is on (for debugging), in which case they go through the client and are recorded
+      as usual.
+    - ``set`` on a key registered READ raises, on the fast path too: the access a node declares
+      is the access it has.
 
     Args:
         bb: the node's client, with ``key`` registered.
         key: the key, relative to the client's namespace.
+        writable: whether the key was registered WRITE.
     """
 
-    __slots__ = ("_bb", "key", "path")
+    __slots__ = ("_bb", "key", "path", "writable")
 
-    def __init__(self, bb: py_trees.blackboard.Client, key: str) -> None:
+    def __init__(self, bb: py_trees.blackboard.Client, key: str, writable: bool = False) -> None:
         self._bb = bb
         self.key = key
         self.path = bb.namespace.rstrip("/") + "/" + key
+        self.writable = writable
 
     def get(self) -> Any:
         """The key's value."""
@@ -99,7 +108,13 @@ class Port:
         return getattr(self._bb, self.key)
 
     def set(self, value: object) -> None:
-        """Write the key."""
+        """Write the key.
+
+        Raises:
+            BlackboardAccessError: when the key is registered for reading only.
+        """
+        if not self.writable:
+            raise BlackboardAccessError(f"'{self._bb.name}' registered '{self.key}' READ and cannot write it")
         if py_trees.blackboard.Blackboard.activity_stream is None:
             py_trees.blackboard.Blackboard.storage[self.path] = value
         else:
@@ -119,9 +134,12 @@ class Ports:
     """
 
     def __init__(self, name: str, namespace: str, *, read: Iterable[str] = (), write: Iterable[str] = ()) -> None:
-        self.client = client(name, namespace, read=read, write=write)
-        for key in (*read, *write):
+        writes = tuple(write)
+        self.client = client(name, namespace, read=read, write=writes)
+        for key in read:
             setattr(self, key, Port(self.client, key))
+        for key in writes:
+            setattr(self, key, Port(self.client, key, writable=True))
 
     def __getattr__(self, key: str) -> Port:
         raise AttributeError(f"key '{key}' is not registered with this node's blackboard client")

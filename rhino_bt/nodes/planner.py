@@ -359,6 +359,16 @@ class PlannerState:
         self.owner = None
         self.plan.clear()
 
+    def advance(self) -> Skill | None:
+        """The plan's head is done: the plan moves on to its next skill.
+
+        Returns:
+            The skill now at the head, or None when the plan is done (the caller serves the
+            request: :meth:`finish_request`).
+        """
+        del self.plan[0]
+        return self.skill(self.plan[0]) if self.plan else None
+
     def make_plan(self, target: Skill) -> bool:
         """Rule 7: the owner's plan, prerequisites then ``target``, from the current state.
 

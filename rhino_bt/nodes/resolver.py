@@ -97,12 +97,11 @@ class OccupancyResolver(py_trees.composites.Composite):
             if child.status != Status.SUCCESS:
                 planner.finish_request()  # a failed step drops the rest of the plan
                 break
-            planner.plan.pop(0)
-            if not planner.plan:
+            head = planner.advance()
+            if head is None:
                 planner.finish_request()
                 status = Status.SUCCESS
                 break
-            head = planner.skill(planner.plan[0])
             if not planner.occupancy.meets(head.precondition) and not self._make_plan(planner):
                 break
         if status == Status.RUNNING:

@@ -36,10 +36,10 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from rhino_bt.backends.base import Command, Observation
 from rhino_bt.nodes import blackboard
 from rhino_bt.nodes.base import RhinoBehaviour
 from rhino_bt.scenario import SafetyParams
+from rhino_bt.signals import Command, Observation
 
 KeyPoints = Callable[[np.ndarray], np.ndarray]
 """Joint positions -> robot safety key points (N x 3), e.g. forward kinematics."""
@@ -165,12 +165,9 @@ class SafetySupervisor(RhinoBehaviour):
     """
 
     def __init__(self, params: SafetyParams, namespace: str, key_points: KeyPoints | None = None) -> None:
-        super().__init__("SafetySupervisor", namespace)
+        super().__init__("SafetySupervisor", namespace, read=(blackboard.OBSERVATION,), write=(blackboard.SAFETY,))
         self.monitor = SafetyMonitor(params)
         self.key_points = key_points
-        self.bb = blackboard.Ports(
-            self.name, namespace, read=(blackboard.OBSERVATION,), write=(blackboard.SAFETY,)
-        )
 
     @property
     def unsafe(self) -> bool:

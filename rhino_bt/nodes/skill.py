@@ -29,13 +29,13 @@ import math
 import numpy as np
 from py_trees.common import Status
 
-from rhino_bt.backends.base import Command
 from rhino_bt.nodes import blackboard
 from rhino_bt.nodes.base import RhinoBehaviour
 from rhino_bt.nodes.planner import PlannerState, Role, SkillRun
 from rhino_bt.occupancy import State
 from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput
 from rhino_bt.scenario import Skill, SkillResult, SuccessSpec
+from rhino_bt.signals import Command
 
 log = logging.getLogger(__name__)
 
@@ -83,7 +83,12 @@ class SkillLeaf(RhinoBehaviour):
         success: SuccessSpec | None = None,
         label: str | None = None,
     ) -> None:
-        super().__init__(label or skill.name, namespace)
+        super().__init__(
+            label or skill.name,
+            namespace,
+            read=(blackboard.PLANNER, blackboard.OBSERVATION, blackboard.INTENT),
+            write=(blackboard.COMMAND,),
+        )
         self.skill = skill
         self.policy = policy
         self.fixed_role = role
@@ -92,12 +97,6 @@ class SkillLeaf(RhinoBehaviour):
         """For a reverse: the state its success restores (set by ReverseSkillInterrupt)."""
         self.run: SkillRun | None = None
         self._fresh = False
-        self.bb = blackboard.Ports(
-            self.name,
-            namespace,
-            read=(blackboard.PLANNER, blackboard.OBSERVATION, blackboard.INTENT),
-            write=(blackboard.COMMAND,),
-        )
 
     def _role(self, planner: PlannerState) -> Role:
         if self.fixed_role is not None:

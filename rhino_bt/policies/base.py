@@ -37,9 +37,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.errors import Diagnostic, ScenarioError
 from rhino_bt.scenario import Scenario, Skill
+from rhino_bt.signals import Observation
 
 LEARNED_POLICY_TYPES: frozenset[str] = frozenset({"act", "diffusion"})
 """The policy types whose weights come from a checkpoint file."""

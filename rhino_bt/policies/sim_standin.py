@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, ReturnPolicy
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy, TimedStandInPolicy
@@ -27,6 +26,7 @@ from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Arm, Skill, SkillKind
+from rhino_bt.signals import Observation
 from rhino_bt.sim.world import World
 
 _HOVER_M = 0.10

@@ -17,10 +17,10 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput, ReturnPolicy
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Arm, OutcomeEvent, Skill, SkillResult
+from rhino_bt.signals import Observation
 
 _REACH = np.array([-0.6, 0.25, 0.0, -0.9, 0.3])
 

@@ -29,8 +29,8 @@ from enum import Enum
 
 import numpy as np
 
-from rhino_bt.backends.base import Command
 from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.signals import Command
 
 log = logging.getLogger(__name__)
 

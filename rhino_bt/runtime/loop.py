@@ -39,7 +39,7 @@ from typing import Protocol
 
 import numpy as np
 
-from rhino_bt.backends.base import Backend, Command, Observation
+from rhino_bt.backends.base import Backend
 from rhino_bt.intent.debouncer import Debouncer, IntentReading
 from rhino_bt.intent.source import IntentionSource
 from rhino_bt.nodes.blackboard import TickClock
@@ -50,6 +50,7 @@ from rhino_bt.runtime.command_filter import CommandFilter, FilterAction
 from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import Scenario, SkillResult
+from rhino_bt.signals import Command, Observation
 
 log = logging.getLogger(__name__)
 

@@ -291,9 +291,7 @@ class GraspConstraints:
                     if self._robbed.get(holder) == obj:
                         continue
                     if self.touching(holder, obj):
-                        from_human = (self.world.held_by.get(obj) or "").startswith("human") or obj in _holding(
-                            self.human
-                        )
+                        from_human = self.world.held_by_human(obj) or obj in _holding(self.human)
                         offered = _offering(self.human)
                         if from_human and offered is not None and obj not in offered:
                             continue  # the human does not let go of what it does not give
@@ -316,9 +314,7 @@ class GraspConstraints:
             taker: str | None = None
             if given in attached:
                 taker = f"human_{attached[given]}"
-            elif (self.world.offering(given) or act in TAKING_ACTS) and not (
-                self.world.held_by.get(given) or ""
-            ).startswith("human"):
+            elif (self.world.offering(given) or act in TAKING_ACTS) and not self.world.held_by_human(given):
                 for hholder in self.human_body:
                     if (hholder, given) not in self.eq or hholder in self.engaged:
                         continue

@@ -20,7 +20,7 @@ simulation the leader is a kinematic upper body across the table from the robot:
   (breathing, sway), the gesture of each intention event during ``[t, t + hold_s)`` with a
   smooth onset and offset inside that window, a hand reaching to a robot point during
   ``hand_near_s`` events; ``observe()`` returns None during ``perception_lost_s`` events and
-  otherwise the :class:`~rhino_bt.backends.base.HumanObservation` of
+  otherwise the :class:`~rhino_bt.signals.HumanObservation` of
   :mod:`rhino_bt.sim.perception`.
 
 Objects the human holds (a stand-in for the person's grip; the robot takes an object from the
@@ -52,9 +52,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from rhino_bt.backends.base import HumanObservation
 from rhino_bt.scenario import (
-    DISTURB_OBJECTS,
     DisturbEvent,
     HandNearEvent,
     IntentionEvent,
@@ -63,12 +61,17 @@ from rhino_bt.scenario import (
     TakeEvent,
     TimelineEvent,
 )
+from rhino_bt.signals import HumanObservation
 from rhino_bt.sim import gestures as G
 from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, sample_layout
 from rhino_bt.sim.perception import DEFAULT_IMAGE_SIZE, SCENARIO_OBJECTS, HumanSensor, body_local_box
+from rhino_bt.worlds import DISTURB_OBJECTS
 
 if TYPE_CHECKING:
     from rhino_bt.sim.world import World
+
+HUMAN_HOLDERS: tuple[str, ...] = tuple(f"human_{side}" for side in G.SIDES)
+"""The human's hands as holders of an object (``World.held_by`` values)."""
 
 Rgba = tuple[float, float, float, float]
 
@@ -999,7 +1002,7 @@ class LeaderHuman:
         if t < take.start or take.over(t):
             return pose
         holder = self.holder_of(take.obj) if self.holder_of is not None else None
-        if not take.taken and holder is not None and holder.startswith("human_"):
+        if not take.taken and holder in HUMAN_HOLDERS:
             take.taken = True
             if take.obj not in self._held:  # the grasp rules' weld hands it to the carry
                 self.attach(take.obj, holder.removeprefix("human_"), blend_s=ACT_GRASP_S)

@@ -35,14 +35,12 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from rhino_bt.backends.base import HumanFeatures, HumanObservation
+from rhino_bt.signals import HumanFeatures, HumanObservation
 from rhino_bt.sim.gestures import FINGERS, PROPS, SIDES
+from rhino_bt.worlds import WORLDS
 
-SCENARIO_OBJECTS: dict[str, tuple[str, ...]] = {
-    "dining": ("can", "plate", "plate_stack", "sponge", "tissue_box"),
-    "office": ("cap", "hat_rack", "book", "paper", "stamp"),
-}
-"""The fixed 5-way object list of each scenario: the order of the nearest-object one-hot."""
+SCENARIO_OBJECTS: dict[str, tuple[str, ...]] = {name: world.perceived for name, world in WORLDS.items()}
+"""The fixed 5-way object list of each world (the registry's): the order of the nearest-object one-hot."""
 
 HAND_POINTS: tuple[str, ...] = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
 """The five points per hand, in the order of ``HumanObservation.hand_points``."""

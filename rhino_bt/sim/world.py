@@ -52,7 +52,7 @@ import numpy as np
 from rhino_bt.robots import h1
 from rhino_bt.robots.h1_model import MIMICS, MODEL_PATH
 from rhino_bt.sim.grasp import GraspConstraints, add_grasp_welds
-from rhino_bt.sim.human import Person, add_human
+from rhino_bt.sim.human import HUMAN_HOLDERS, Person, add_human
 from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP, Placement, sample_layout
 from rhino_bt.sim.perturb import NO_PERTURBATION, Perturbation
 from rhino_bt.worlds import WORLD_NAMES
@@ -62,7 +62,9 @@ TIMESTEP = 0.002
 WORLDS = WORLD_NAMES
 """The worlds :func:`build_world` knows: the registry's (:mod:`rhino_bt.worlds`, which the
 scenario language checks ``world:`` against); a test keeps the builders and it the same."""
-HOLDERS = ("robot_left", "robot_right", "human_left", "human_right")
+ROBOT_HOLDERS: tuple[str, ...] = ("robot_left", "robot_right")
+"""The robot's hands as holders of an object."""
+HOLDERS: tuple[str, ...] = (*ROBOT_HOLDERS, *HUMAN_HOLDERS)
 """Who can hold an object (``World.held_by`` values)."""
 
 SWITCH_TRAVEL_M = 0.008
@@ -271,6 +273,14 @@ class World:
         """Who holds an object (None: nobody)."""
         return self.held_by.get(name)
 
+    def held_by_human(self, name: str) -> bool:
+        """Whether one of the human's hands holds ``name``."""
+        return self.held_by.get(name) in HUMAN_HOLDERS
+
+    def held_by_robot(self, name: str) -> bool:
+        """Whether one of the robot's hands holds ``name``."""
+        return self.held_by.get(name) in ROBOT_HOLDERS
+
     def hold(self, name: str, holder: str | None) -> None:
         """Record that ``holder`` holds object ``name`` (None: released).
 
@@ -311,9 +321,7 @@ class World:
         """Whether the robot has held ``name`` out in the last ``within_s`` seconds (an offer
         lapses by itself once the skill that made it stops saying it)."""
         t = self.offers.get(name)
-        return t is not None and float(self.data.time) - t <= within_s and bool(
-            (self.holder_of(name) or "").startswith("robot")
-        )
+        return t is not None and float(self.data.time) - t <= within_s and self.held_by_robot(name)
 
     def geom_id(self, name: str) -> int:
         """A geom's id by name (cached)."""

@@ -45,7 +45,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from rhino_bt.backends.base import Command, HumanObservation, Observation, RobotState
 from rhino_bt.backends.h1_dds.crc import lowcmd_crc
 from rhino_bt.backends.h1_dds.dds import DdsNode, latest
 from rhino_bt.backends.h1_dds.messages import (
@@ -67,7 +66,10 @@ from rhino_bt.errors import RhinoError
 from rhino_bt.robots import h1
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.signals import Command, HumanObservation, Observation, RobotState
 
+RELEASE_SEND_HZ = 30.0
+"""How often ``close`` sends the held pose before it releases the arms to damping."""
 MODE_WEAK = 0x01
 """Motor mode of the ankles and arms."""
 MODE_STRONG = 0x0A
@@ -316,7 +318,7 @@ class H1DdsBackend:
             self._watchdog.join(timeout=1.0)
         if self.dry_run or self._ramp_from is None:
             return  # nothing was ever commanded: nothing to release
-        period = 1.0 / 30.0
+        period = 1.0 / RELEASE_SEND_HZ
         end = time.monotonic() + self.settings.hold_s
         while time.monotonic() < end:
             with self._lock:

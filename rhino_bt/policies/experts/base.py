@@ -26,17 +26,18 @@ import logging
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
+from enum import Enum
 from typing import Any
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import PolicyInput, PolicyOutput
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import EMPTY, Skill
+from rhino_bt.signals import Observation
 from rhino_bt.sim.layout import TABLE_CENTRE, TABLE_HALF, TABLE_TOP
 from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.world import World
@@ -187,6 +188,15 @@ class Phase:
     (:meth:`rhino_bt.sim.world.World.offer`, every tick until the phase ends)."""
 
 
+class ReactionMode(Enum):
+    """What an expert does while a reaction holds."""
+
+    WITHDRAW = "withdraw"
+    """Back to the skill's start pose (hand open unless told), then the plan starts over."""
+    FREEZE = "freeze"
+    """Hold where the arms are, then go on with the phase it stopped."""
+
+
 @dataclass
 class Reaction:
     """An in-skill reaction (module docstring).
@@ -195,14 +205,13 @@ class Reaction:
         name: what it reacts to (e.g. ``human_took_can``).
         trigger: ``trigger(expert)`` starts it.
         resume: ``resume(expert)`` ends it.
-        mode: ``withdraw`` (back to the start pose, hand open, then the plan starts over) or
-            ``freeze`` (hold, then go on).
+        mode: withdraw or freeze (:class:`ReactionMode`).
     """
 
     name: str
     trigger: Callable[[ScriptedExpert], bool]
     resume: Callable[[ScriptedExpert], bool]
-    mode: str = "withdraw"
+    mode: ReactionMode = ReactionMode.WITHDRAW
     open_hand: bool = True
     """A withdrawal opens the skill's hand(s) (False: keeps holding, e.g. the stamp)."""
 
@@ -444,11 +453,11 @@ class ScriptedExpert:
         """A human hand holds ``name`` up (8 cm over its resting height) and still: it is offered."""
         lifted = self.obj(name)[2] > self.world.objects[name].base_z + 0.08
         still = float(np.linalg.norm(self.world.data.qvel[self.obj_dof(name)][:3])) < 0.02
-        return bool((self.world.holder_of(name) or "").startswith("human") and lifted and still)
+        return bool(self.world.held_by_human(name) and lifted and still)
 
     def taken(self) -> bool:
         """A human hand holds the object this skill hands over (:attr:`handed`)."""
-        return bool(self.handed) and (self.world.holder_of(self.handed) or "").startswith("human")
+        return bool(self.handed) and self.world.held_by_human(self.handed)
 
     def plan(self) -> Iterator[Phase]:
         """The skill's phases (overridden by each expert)."""
@@ -602,7 +611,7 @@ class ScriptedExpert:
                 mode = self._reaction.mode
                 self._reaction, self.reacting = None, None
                 self._withdrawing = []
-                if mode == "withdraw":
+                if mode is ReactionMode.WITHDRAW:
                     self._plan = self._detoured(self.plan())
                     self.done_phases = 0
                     self._finished = False
@@ -616,7 +625,7 @@ class ScriptedExpert:
                 self._reaction, self.reacting = reaction, reaction.name
                 self.reaction_log.append((self.now(), reaction.name, "start"))
                 log.info("%s: reaction %s", self.skill_name, reaction.name)
-                if reaction.mode == "withdraw":
+                if reaction.mode is ReactionMode.WITHDRAW:
                     first, *self._withdrawing = self.withdraw_phases(reaction)
                     self._run = _Run(first, self._cmd.copy(), t, self._duration(first))
                 else:
@@ -744,7 +753,7 @@ class ScriptedExpert:
         if self._plan is None:
             raise RuntimeError("step() before reset()")
         self._react(t)
-        if self._reaction is not None and self._reaction.mode == "freeze":
+        if self._reaction is not None and self._reaction.mode is ReactionMode.FREEZE:
             return PolicyOutput(self._cmd.copy(), self._progress(), self.phase_name)
         run = self._run
         if self._reaction is not None and self._withdrawing and run is not None and t >= run.t0 + run.duration:

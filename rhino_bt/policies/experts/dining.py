@@ -25,7 +25,6 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.policies.experts.base import (
     CARRY_TOL_M,
     HAND_CLOSED,
@@ -34,6 +33,7 @@ from rhino_bt.policies.experts.base import (
     RAISE_Z,
     Phase,
     Reaction,
+    ReactionMode,
     ScriptedExpert,
     carried_centre,
     carry_reach,
@@ -41,6 +41,7 @@ from rhino_bt.policies.experts.base import (
 from rhino_bt.policies.experts.manipulation import PlaceExpert, human_hand_points
 from rhino_bt.policies.sim_skills import SimSkill, offers, register_all, takes
 from rhino_bt.scenario import Skill
+from rhino_bt.signals import Observation
 from rhino_bt.sim import success
 from rhino_bt.sim.success import STACK_TOP_Z
 
@@ -281,7 +282,7 @@ class PlacePlateToStack(PlaceExpert):
                 "human_touches_plate",
                 trigger=human_near_plate,
                 resume=lambda e: not human_near_plate(e, CLEAR_M),
-                mode="freeze",
+                mode=ReactionMode.FREEZE,
             )
         )
 

@@ -64,7 +64,7 @@ class PickExpert(ScriptedExpert):
         self.reactions.append(
             Reaction(
                 f"human_took_{name}",
-                trigger=lambda e: (e.world.held_by.get(name) or "").startswith("human"),
+                trigger=lambda e: e.world.held_by_human(name),
                 resume=lambda e: e.world.held_by.get(name) is None
                 and abs(e.obj(name)[2] - e.world.objects[name].base_z) < 0.02
                 and float(np.linalg.norm(e.world.data.qvel[e.obj_dof(name)])) < 0.05,

@@ -40,7 +40,6 @@ from collections.abc import Callable, Iterator
 import mujoco
 import numpy as np
 
-from rhino_bt.backends.base import Observation
 from rhino_bt.policies.base import Policy, PolicyInput, PolicyOutput
 from rhino_bt.policies.experts.base import (
     HELD_LEVEL,
@@ -55,7 +54,8 @@ from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
-from rhino_bt.scenario import Skill
+from rhino_bt.scenario import DEFAULT_RATE_HZ, Skill
+from rhino_bt.signals import Observation
 from rhino_bt.sim import success
 from rhino_bt.sim.layout import TABLE_TOP
 from rhino_bt.sim.world import World
@@ -284,7 +284,8 @@ class MotionExpert:
     def step(self, inputs: PolicyInput) -> PolicyOutput:
         """Smoothed, speed-limited targets toward the motion's pose; progress None."""
         t = inputs.observation.t
-        dt = 1.0 / 30.0 if self._t_last is None else float(np.clip(t - self._t_last, 1e-3, 0.1))
+        # the first step has no previous one: it takes a tick of the default rate
+        dt = 1.0 / DEFAULT_RATE_HZ if self._t_last is None else float(np.clip(t - self._t_last, 1e-3, 0.1))
         self._t_last = t
         points = self.view.hand_points(inputs.observation)
         self._offset = np.zeros_like(self._q)
