@@ -160,6 +160,12 @@ def _edge(source: str, target: str, attributes: Mapping[str, str]) -> pydot.Edge
     return edge
 
 
+def _title(text: str) -> dict[str, str]:
+    """A graph's title attributes: ``text`` over the graph, in :data:`FONT` (the rendered graphs
+    keep their attributes in the order given, so the caller places these)."""
+    return {"label": _quote(text), "labelloc": "t", "fontname": FONT, "fontsize": "14"}
+
+
 def _quote_lines(lines: list[str]) -> str:
     """A DOT string literal of left-justified lines (for the legends)."""
     return '"' + "".join(line.replace("\\", "\\\\").replace('"', '\\"') + "\\l" for line in lines) + '"'
@@ -233,17 +239,9 @@ def tree_dot(tree: CompiledTree) -> pydot.Dot:
         The graph (``to_string()`` gives the DOT text).
     """
     base, nodes = _base_dot(tree.root)
+    title = _title(f"{tree.scenario.id}: compiled behaviour tree (rhino-bt render)")
     graph = pydot.Dot(
-        tree.scenario.id,
-        graph_type="digraph",
-        ordering="out",
-        rankdir="LR",
-        nodesep="0.08",
-        ranksep="0.35",
-        label=_quote(f"{tree.scenario.id}: compiled behaviour tree (rhino-bt render)"),
-        labelloc="t",
-        fontname=FONT,
-        fontsize="14",
+        tree.scenario.id, graph_type="digraph", ordering="out", rankdir="LR", nodesep="0.08", ranksep="0.35", **title
     )
     graph.set_node_defaults(fontname=FONT, fontsize="10", height="0.3", margin="0.08,0.03")
     graph.set_edge_defaults(fontname=FONT, fontsize="8", arrowsize="0.6")
@@ -355,16 +353,9 @@ def occupancy_dot(scenario: Scenario) -> pydot.Dot:
             if after not in states:
                 states.append(after)
     names = {state: f"s{index}" for index, state in enumerate(states)}
+    title = _title(f"{scenario.id}: occupancy graph [{', '.join(scenario.hands)}] (edge: skill, nominal_s)")
     graph = pydot.Dot(
-        f"{scenario.id}_occupancy",
-        graph_type="digraph",
-        rankdir="LR",
-        label=_quote(f"{scenario.id}: occupancy graph [{', '.join(scenario.hands)}] (edge: skill, nominal_s)"),
-        labelloc="t",
-        fontname=FONT,
-        fontsize="14",
-        nodesep="0.4",
-        ranksep="1.0",
+        f"{scenario.id}_occupancy", graph_type="digraph", rankdir="LR", **title, nodesep="0.4", ranksep="1.0"
     )
     graph.set_node_defaults(fontname=FONT, fontsize="11", shape="box", style="rounded,filled", fillcolor="#e7f5ff")
     graph.set_edge_defaults(fontname=FONT, fontsize="9", arrowsize="0.7")

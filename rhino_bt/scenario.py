@@ -229,25 +229,37 @@ class Intention:
         return len(self.cases) > 1 or bool(self.cases[0].when)
 
 
+def _ticks(default: int, minimum: int = 1) -> int:
+    """A parameter counted in ticks: its default and the least a scenario may give it (the
+    bounds :mod:`rhino_bt.dsl.scenario_reader` checks, from the field's metadata)."""
+    return field(default=default, metadata={"minimum": minimum})
+
+
+def _metres(default: float, *, above_zero: bool) -> float:
+    """A distance parameter (m): its default; a scenario may give it no less than 0, and not 0
+    itself when ``above_zero``."""
+    return field(default=default, metadata={"low": 0.0, "low_open": above_zero})
+
+
 @dataclass(frozen=True)
 class PlannerParams:
     """The debouncer and acceptance parameters of docs/semantics.md, in ticks."""
 
-    window: int = 5
-    stable_frames: int = 20
-    interrupt_frames: int = 30
-    cancel_frames: int = 20
-    cooldown_frames: int = 30
+    window: int = _ticks(5)
+    stable_frames: int = _ticks(20)
+    interrupt_frames: int = _ticks(30)
+    cancel_frames: int = _ticks(20)
+    cooldown_frames: int = _ticks(30, minimum=0)
 
 
 @dataclass(frozen=True)
 class SafetyParams:
     """The safety supervisor's parameters (docs/safety.md)."""
 
-    threshold_m: float = 0.10
-    resume_margin_m: float = 0.02
-    resume_frames: int = 5
-    perception_timeout_frames: int = 3
+    threshold_m: float = _metres(0.10, above_zero=True)
+    resume_margin_m: float = _metres(0.02, above_zero=False)
+    resume_frames: int = _ticks(5)
+    perception_timeout_frames: int = _ticks(3)
 
 
 DEFAULT_RATE_HZ = 30.0

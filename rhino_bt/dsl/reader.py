@@ -251,13 +251,21 @@ class Reader:
         self.error(node, f"expected true or false for {what}, found {describe(node)}", hint)
         return None
 
-    def integer(self, node: Node, what: str, minimum: int | None = None) -> int | None:
-        """A whole number, at least ``minimum``."""
+    def _numeral(self, node: Node, what: str, pattern: re.Pattern[str], expected: str) -> str | None:
+        """The text of an unquoted scalar that ``pattern`` matches; else an error that ``expected``
+        (``a whole number``) was due."""
         text = self.scalar(node, what)
         if text is None:
             return None
-        if not is_plain(node) or not _INT_RE.match(text):
-            self.error(node, f"expected a whole number for {what}, found {describe(node)}")
+        if not is_plain(node) or not pattern.match(text):
+            self.error(node, f"expected {expected} for {what}, found {describe(node)}")
+            return None
+        return text
+
+    def integer(self, node: Node, what: str, minimum: int | None = None) -> int | None:
+        """A whole number, at least ``minimum``."""
+        text = self._numeral(node, what, _INT_RE, "a whole number")
+        if text is None:
             return None
         value = int(text)
         if minimum is not None and value < minimum:
@@ -275,11 +283,8 @@ class Reader:
         high: float | None = None,
     ) -> float | None:
         """A number in a range: ``low`` (excluded when ``low_open``) to ``high`` (included)."""
-        text = self.scalar(node, what)
+        text = self._numeral(node, what, _FLOAT_RE, "a number")
         if text is None:
-            return None
-        if not is_plain(node) or not _FLOAT_RE.match(text):
-            self.error(node, f"expected a number for {what}, found {describe(node)}")
             return None
         value = float(text)
         if not math.isfinite(value):

@@ -8,8 +8,9 @@ cross-skill checks (reverse pairs, reachability) live in :mod:`rhino_bt.dsl.chec
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field, fields
+from functools import partial
 from types import MappingProxyType
 from typing import Any
 
@@ -54,8 +55,6 @@ POLICY_TYPES = ("act", "diffusion", "scripted", "replay", "idle", "timed")
 KINDS = tuple(k.value for k in SkillKind)
 ARMS = tuple(a.value for a in Arm)
 ON_INTERRUPT = tuple(o.value for o in OnInterrupt)
-PLANNER_KEYS = ("window", "stable_frames", "interrupt_frames", "cancel_frames", "cooldown_frames")
-SAFETY_KEYS = ("threshold_m", "resume_margin_m", "resume_frames", "perception_timeout_frames")
 DEFAULT_ROBOT = "h1"
 
 
@@ -265,8 +264,8 @@ def read_scenario(r: Reader, root: Node) -> Scenario | None:
     if "state" in top:
         _read_state(r, top["state"].value, domains)
     initial = _read_initial(r, top.get("initial"), domains)
-    planner = PlannerParams(**_read_params(r, top.get("planner"), "planner", PLANNER_KEYS))
-    safety = SafetyParams(**_read_params(r, top.get("safety"), "safety", SAFETY_KEYS))
+    planner = PlannerParams(**_read_params(r, top.get("planner"), "planner", PlannerParams))
+    safety = SafetyParams(**_read_params(r, top.get("safety"), "safety", SafetyParams))
 
     read_skills: dict[str, ReadSkill] = {}
     if "skills" in top:
@@ -350,43 +349,104 @@ def _read_world(r: Reader, top: dict[str, Entry]) -> str:
     return world
 
 
+Reserved = Mapping[str, tuple[Callable[[Node, str, str], None], str, str]]
+"""Words with a meaning of their own -> how one listed is reported: ``Reader.error`` or
+``Reader.warn``, the message and the hint."""
+
+
+def _read_declared(
+    r: Reader,
+    node: Node,
+    key: str,
+    meaning: str,
+    read: Callable[[Node], str | None],
+    reserved: Reserved,
+    kind: str,
+    owner: str,
+) -> tuple[str, ...] | None:
+    """The words a declaration lists (a hand's objects, a state variable's values), in order.
+
+    Every item is read by ``read`` (it reports a malformed one); a reserved word is reported as
+    ``reserved`` says and a word listed again is an error at the repeat, and both are left out,
+    so that the rest of the scenario is checked against the words that are meant.
+
+    Args:
+        r: the reader.
+        node: the list's node.
+        key: the key, for messages (``hands.left``, ``state.lamp``).
+        meaning: what the list holds, for the hint of a list written without brackets.
+        read: one item's word, or None when it is unusable (reported).
+        reserved: the words that may not be listed.
+        kind, owner: what a word is and whose (``object``, ``the left hand``), for messages.
+
+    Returns:
+        The distinct words, or None when the node is not a list.
+    """
+    items = r.listed(node, key, meaning)
+    if items is None:
+        return None
+    words: list[str] = []
+    for item in items:
+        word = read(item)
+        if word is None:
+            continue
+        if word in reserved:
+            report, message, hint = reserved[word]
+            report(item, message, hint)
+            continue
+        if word in words:
+            r.error(item, f"{kind} '{word}' listed twice for {owner}")
+            continue
+        words.append(word)
+    return tuple(words)
+
+
+def _named(r: Reader, node: Node, what: str, kind: str) -> Iterator[tuple[str, Entry]]:
+    """The entries of the map ``what`` (``skills``) whose keys are names, with their names: a key
+    that is no name (``kind``, ``skill name``) is reported and left out.
+
+    One entry at a time, so that the caller reads each before the next key is checked.
+    """
+    entries = r.mapping(node, what)
+    for entry in (entries or {}).values():
+        name = r.name(entry.key_node, kind)
+        if name is not None:
+            yield name, entry
+
+
 def _read_hands(r: Reader, node: Node, domains: Domains) -> None:
     entries = r.mapping(node, "hands")
     if entries is None:
         return
+    reserved: Reserved = {
+        EMPTY: (r.warn, f"'{EMPTY}' need not be listed", f"every hand may be {EMPTY}"),
+        ANY: (r.error, f"'{ANY}' cannot be an object", "it means no requirement"),
+    }
     for entry in entries.values():
-        if entry.key not in HANDS:
-            r.error(entry.key_node, f"unknown hand '{entry.key}'", did_you_mean(entry.key, HANDS))
+        hand = entry.key
+        if hand not in HANDS:
+            r.error(entry.key_node, f"unknown hand '{hand}'", did_you_mean(hand, HANDS))
             continue
-        items = r.listed(entry.value, f"hands.{entry.key}", f"the objects the {entry.key} hand may hold")
-        if items is None:
-            continue
-        objects: list[str] = []
-        for item in items:
-            obj = r.name(item, f"object of the {entry.key} hand")
-            if obj is None:
-                continue
-            if obj == EMPTY:
-                r.warn(item, f"'{EMPTY}' need not be listed", f"every hand may be {EMPTY}")
-                continue
-            if obj in (ANY,):
-                r.error(item, f"'{obj}' cannot be an object", "it means no requirement")
-                continue
-            if obj in objects:
-                r.error(item, f"object '{obj}' listed twice for the {entry.key} hand")
-                continue
-            objects.append(obj)
-        domains.hands[entry.key] = tuple(objects)
+        owner = f"the {hand} hand"
+        read = partial(r.name, what=f"object of {owner}")
+        meaning = f"the objects {owner} may hold"
+        objects = _read_declared(r, entry.value, f"hands.{hand}", meaning, read, reserved, "object", owner)
+        if objects is not None:
+            domains.hands[hand] = objects
+
+
+def _read_state_value(r: Reader, node: Node, name: str) -> str | None:
+    """One value of state variable ``name``: letters, digits and '_' (:data:`VALUE_RE`)."""
+    value = r.scalar(node, f"value of '{name}'")
+    if value is not None and not VALUE_RE.match(value):
+        r.error(node, f"invalid value '{value}' of '{name}'", "a value is letters, digits and '_'")
+        return None
+    return value
 
 
 def _read_state(r: Reader, node: Node, domains: Domains) -> None:
-    entries = r.mapping(node, "state")
-    if entries is None:
-        return
-    for entry in entries.values():
-        name = r.name(entry.key_node, "state variable")
-        if name is None:
-            continue
+    reserved: Reserved = {ANY: (r.error, f"'{ANY}' cannot be a state value", "it means no requirement")}
+    for name, entry in _named(r, node, "state", "state variable"):
         if name in HANDS:
             r.error(
                 entry.key_node,
@@ -394,28 +454,11 @@ def _read_state(r: Reader, node: Node, domains: Domains) -> None:
                 "declare what hands hold under 'hands'",
             )
             continue
-        items = r.listed(entry.value, f"state.{name}", f"every value '{name}' may take")
-        if items is None:
+        read = partial(_read_state_value, r, name=name)
+        meaning = f"every value '{name}' may take"
+        values = _read_declared(r, entry.value, f"state.{name}", meaning, read, reserved, "value", f"'{name}'")
+        if values is None:
             continue
-        values: list[str] = []
-        for item in items:
-            value = r.scalar(item, f"value of '{name}'")
-            if value is None:
-                continue
-            if not VALUE_RE.match(value):
-                r.error(
-                    item,
-                    f"invalid value '{value}' of '{name}'",
-                    "a value is letters, digits and '_'",
-                )
-                continue
-            if value == ANY:
-                r.error(item, f"'{ANY}' cannot be a state value", "it means no requirement")
-                continue
-            if value in values:
-                r.error(item, f"value '{value}' listed twice for '{name}'")
-                continue
-            values.append(value)
         if not values:
             r.error(
                 entry.value,
@@ -423,7 +466,7 @@ def _read_state(r: Reader, node: Node, domains: Domains) -> None:
                 f"e.g. {name}: [on, off]",
             )
             continue
-        domains.state[name] = tuple(values)
+        domains.state[name] = values
 
 
 def _read_initial(r: Reader, entry: Entry | None, domains: Domains) -> dict[str, str]:
@@ -435,31 +478,30 @@ def _read_initial(r: Reader, entry: Entry | None, domains: Domains) -> dict[str,
     return initial
 
 
-def _read_params(r: Reader, entry: Entry | None, what: str, keys: tuple[str, ...]) -> dict[str, Any]:
-    """The written keys of ``planner`` or ``safety`` (the dataclass fills in the rest)."""
+def _read_params(
+    r: Reader, entry: Entry | None, what: str, params: type[PlannerParams | SafetyParams]
+) -> dict[str, Any]:
+    """The written keys of ``planner`` or ``safety`` (the dataclass fills in the rest), each
+    within the bounds its field declares (:class:`~rhino_bt.scenario.PlannerParams`)."""
     if entry is None:
         return {}
     entries = r.mapping(entry.value, what)
     if entries is None:
         return {}
-    r.known_keys(entries, keys, what)
+    r.known_keys(entries, (f.name for f in fields(params)), what)
     values: dict[str, Any] = {}
-    for key in keys:
-        if key not in entries:
+    for f in fields(params):
+        if f.name not in entries:
             continue
-        node = entries[key].value
-        label = f"{what}.{key}"
+        node = entries[f.name].value
+        label = f"{what}.{f.name}"
         value: float | int | None
-        if key == "cooldown_frames":
-            value = r.integer(node, label, minimum=0)
-        elif key.endswith("_frames") or key == "window":
-            value = r.integer(node, label, minimum=1)
-        elif key == "threshold_m":
-            value = r.number(node, label, low=0.0, low_open=True)
-        else:  # resume_margin_m
-            value = r.number(node, label, low=0.0)
+        if "minimum" in f.metadata:
+            value = r.integer(node, label, minimum=f.metadata["minimum"])
+        else:
+            value = r.number(node, label, low=f.metadata["low"], low_open=f.metadata["low_open"])
         if value is not None:
-            values[key] = value
+            values[f.name] = value
     return values
 
 
@@ -467,16 +509,7 @@ def _read_params(r: Reader, entry: Entry | None, what: str, keys: tuple[str, ...
 
 
 def _read_skills(r: Reader, node: Node, domains: Domains) -> dict[str, ReadSkill]:
-    entries = r.mapping(node, "skills")
-    if entries is None:
-        return {}
-    skills: dict[str, ReadSkill] = {}
-    for entry in entries.values():
-        name = r.name(entry.key_node, "skill name")
-        if name is None:
-            continue
-        skills[name] = _read_skill(r, name, entry, domains)
-    return skills
+    return {name: _read_skill(r, name, entry, domains) for name, entry in _named(r, node, "skills", "skill name")}
 
 
 def _hands_only(kind: str) -> Callable[[str], str]:
@@ -681,14 +714,8 @@ def _check_reverse_names(r: Reader, skills: dict[str, ReadSkill]) -> None:
 
 
 def _read_intentions(r: Reader, node: Node, domains: Domains, skills: tuple[str, ...]) -> dict[str, Intention]:
-    entries = r.mapping(node, "intentions")
-    if entries is None:
-        return {}
     intentions: dict[str, Intention] = {}
-    for entry in entries.values():
-        name = r.name(entry.key_node, "intention name")
-        if name is None:
-            continue
+    for name, entry in _named(r, node, "intentions", "intention name"):
         cases = _read_cases(r, name, entry.value, domains, skills)
         if cases:
             intentions[name] = Intention(name, tuple(cases), mark=r.mark(entry.key_node))

@@ -193,15 +193,11 @@ def _read_event(r: Reader, node: Node, duration_s: float | None, scenario: Scena
     event: TimelineEvent | None = None
     if kind == "intention":
         name = _check_name(r, value, "intention", "intention", intentions)
-        hold_s: float | None = 1.0
-        if "hold_s" in entries:
-            hold_s = r.number(entries["hold_s"].value, "hold_s", low=0.0, low_open=True)
+        hold_s = _optional_s(r, entries, "hold_s", 1.0)
         if name is not None and hold_s is not None and t is not None:
             event = IntentionEvent(t=t, intention=name, hold_s=hold_s, mark=mark)
-    elif kind == "disturb":
-        event = _read_disturb(r, entries, value, t, scenario, mark)
-    elif kind == "take":
-        event = _read_take(r, entries, value, t, scenario, mark)
+    elif kind in ("disturb", "take"):
+        event = _read_offered(r, kind, entries, value, t, scenario, mark)
     elif kind in ("hand_near_s", "perception_lost_s"):
         seconds = r.number(value, kind, low=0.0, low_open=True)
         if seconds is not None and t is not None:
@@ -262,48 +258,43 @@ def _this_world(scenario: Scenario) -> str:
     return f"this scenario's world is '{scenario.world}'" if scenario.world else "this scenario names no world"
 
 
-def _read_disturb(
-    r: Reader, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
-) -> DisturbEvent | None:
-    name = r.name(value, "disturb")
-    worlds_of = {kind: world for kind, (_, world) in DISTURB_OBJECTS.items()}
+def _optional_s(r: Reader, entries: dict[str, Entry], key: str, default: float) -> float | None:
+    """An event's optional duration ``key`` (``hold_s``, ``within_s``): positive seconds,
+    ``default`` when not given, None when unusable (reported)."""
+    if key not in entries:
+        return default
+    return r.number(entries[key].value, key, low=0.0, low_open=True)
+
+
+def _read_offered(
+    r: Reader, kind: str, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
+) -> DisturbEvent | TakeEvent | None:
+    """A ``disturb`` or ``take`` event: it names what the scenario's world offers (a disturbance,
+    an object the robot hands over) and may say for how long (``hold_s``, ``within_s``)."""
+    worlds_of: Mapping[str, str]
+    if kind == "disturb":
+        worlds_of = {name: world for name, (_, world) in DISTURB_OBJECTS.items()}
+        plural, duration, default_s = "disturbances", "hold_s", DISTURB_HOLD_S
+    else:
+        worlds_of, plural, duration, default_s = TAKE_OBJECTS, "objects to take", "within_s", TAKE_WITHIN_S
+    name = r.name(value, kind)
     if name is not None and name not in _offered(scenario, worlds_of):
-        hint = _suggest(name, worlds_of, "disturbances", scenario)
-        if name in DISTURB_OBJECTS and scenario is not None:
+        hint = _suggest(name, worlds_of, plural, scenario)
+        if name not in worlds_of or scenario is None:
+            message = f"unknown disturbance '{name}'" if kind == "disturb" else f"the robot hands over no '{name}'"
+        elif kind == "disturb":
             obj, world = DISTURB_OBJECTS[name]
-            r.error(
-                value,
-                f"disturbance '{name}' acts on the {world} world's {obj}; {_this_world(scenario)}",
-                hint,
-            )
+            message = f"disturbance '{name}' acts on the {world} world's {obj}; {_this_world(scenario)}"
         else:
-            r.error(value, f"unknown disturbance '{name}'", hint)
+            message = f"'{name}' is in the {worlds_of[name]} world; {_this_world(scenario)}"
+        r.error(value, message, hint)
         name = None
-    hold_s: float | None = DISTURB_HOLD_S
-    if "hold_s" in entries:
-        hold_s = r.number(entries["hold_s"].value, "hold_s", low=0.0, low_open=True)
-    if name is None or hold_s is None or t is None:
+    seconds = _optional_s(r, entries, duration, default_s)
+    if name is None or seconds is None or t is None:
         return None
-    return DisturbEvent(t=t, kind=name, hold_s=hold_s, mark=mark)
-
-
-def _read_take(
-    r: Reader, entries: dict[str, Entry], value: Node, t: float | None, scenario: Scenario | None, mark: Mark
-) -> TakeEvent | None:
-    obj = r.name(value, "take")
-    if obj is not None and obj not in _offered(scenario, TAKE_OBJECTS):
-        hint = _suggest(obj, TAKE_OBJECTS, "objects to take", scenario)
-        if obj in TAKE_OBJECTS and scenario is not None:
-            r.error(value, f"'{obj}' is in the {TAKE_OBJECTS[obj]} world; {_this_world(scenario)}", hint)
-        else:
-            r.error(value, f"the robot hands over no '{obj}'", hint)
-        obj = None
-    within_s: float | None = TAKE_WITHIN_S
-    if "within_s" in entries:
-        within_s = r.number(entries["within_s"].value, "within_s", low=0.0, low_open=True)
-    if obj is None or within_s is None or t is None:
-        return None
-    return TakeEvent(t=t, obj=obj, within_s=within_s, mark=mark)
+    if kind == "disturb":
+        return DisturbEvent(t=t, kind=name, hold_s=seconds, mark=mark)
+    return TakeEvent(t=t, obj=name, within_s=seconds, mark=mark)
 
 
 def _names(r: Reader, node: Node, what: str, kind: str, names: tuple[str, ...] | None) -> tuple[str, ...] | None:

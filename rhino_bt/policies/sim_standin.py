@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rhino_bt.policies.base import Policy, ReturnPolicy
+from rhino_bt.policies.base import Policy
 from rhino_bt.policies.sim_skills import SKILLS
-from rhino_bt.policies.standin import ForcedOutcomes, IdlePolicy, ReturnToStartPolicy, TimedStandInPolicy
+from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes, TimedStandInPolicy
 from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
@@ -84,12 +84,12 @@ class ReachStandInPolicy(TimedStandInPolicy):
         self._offset = look_at(self.profile, reach, focus) - start_pose
 
 
-class SimStandInPolicies:
+class SimStandInPolicies(DryPolicies):
     """The policy factory of ``--sim`` until the experts exist: every policy a stand-in.
 
-    Manipulations reach for their object (:class:`ReachStandInPolicy`), motions move the arm
-    along the timed stand-in's bump, idle holds the idle pose, an interrupted skill returns to
-    its start pose.
+    The factory of ``--dry`` (motions along the timed stand-in's bump, idle holding the idle
+    pose, an interrupted skill's return to its start pose), but that manipulations reach for
+    their object (:class:`ReachStandInPolicy`).
 
     Args:
         world: the simulated world.
@@ -101,19 +101,12 @@ class SimStandInPolicies:
     def __init__(
         self, world: World, kinematics: H1Kinematics, profile: RobotProfile, outcomes: ForcedOutcomes | None = None
     ) -> None:
+        super().__init__(profile, outcomes)
         self.world = world
         self.kinematics = kinematics
-        self.profile = profile
-        self.outcomes = outcomes
 
     def policy_for(self, skill: Skill) -> Policy:
         """The stand-in that runs ``skill``."""
-        if skill.kind is SkillKind.IDLE:
-            return IdlePolicy(self.profile)
-        if skill.kind is SkillKind.MOTION:
-            return TimedStandInPolicy(self.profile, self.outcomes)
-        return ReachStandInPolicy(self.world, self.kinematics, self.profile, self.outcomes)
-
-    def return_policy(self, skill: Skill) -> ReturnPolicy:
-        """The return to the saved start pose."""
-        return ReturnToStartPolicy(self.profile)
+        if skill.kind is SkillKind.MANIPULATION:
+            return ReachStandInPolicy(self.world, self.kinematics, self.profile, self.outcomes)
+        return super().policy_for(skill)

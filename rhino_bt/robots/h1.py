@@ -50,15 +50,6 @@ _HEAD_RANGE = [(-1.0, 1.0), (-0.5, 1.2)]
 _RANGES = _LEFT_ARM_RANGE + _RIGHT_ARM_RANGE + _HAND_RANGE + _HAND_RANGE + _HEAD_RANGE
 
 _ARM_VEL = [9.0, 9.0, 20.0, 20.0, 12.0]
-_VELOCITY = np.array(_ARM_VEL + _ARM_VEL + [0.5] * 12 + [3.0, 3.0])
-# The command filter's limits. Arms and head: the speed limits above, and limits on speeding up
-# (rad/s²; the project's choice, no Unitree figure: an arm joint reaches the ramp's final
-# 6 rad/s in 0.15 s). Fingers: no speed limit in the filter (inf), since the Inspire hand's own
-# controller ramps its targets; the filter still clamps their range and rejects NaN.
-_COMMAND_VELOCITY = np.array(_ARM_VEL + _ARM_VEL + [np.inf] * 12 + [3.0, 3.0])
-_ACCELERATION = np.array([40.0] * 10 + [np.inf] * 12 + [20.0, 20.0])
-# RHINO's released code: the arms' joint speed limit ramps from 1 to 6 rad/s over 3 s.
-_ARM_RAMP = VelocityRamp(start=1.0, end=6.0, duration_s=3.0, groups=("left_arm", "right_arm"))
 
 # Arms at rest. NB: at q = 0 the H1's forearm already points forward (elbow bent 90 degrees,
 # Unitree's H1 URDF: the hand base at x 0.282 in the pelvis frame); elbow +1.57 hangs the forearm down.
@@ -118,11 +109,16 @@ H1 = RobotProfile(
     groups=GROUPS,
     lower=np.array([lo for lo, _ in _RANGES]),
     upper=np.array([hi for _, hi in _RANGES]),
-    velocity=_VELOCITY,
+    velocity=np.array(_ARM_VEL + _ARM_VEL + [0.5] * 12 + [3.0, 3.0]),
     idle_pose=idle_pose,
-    acceleration=_ACCELERATION,
-    command_velocity=_COMMAND_VELOCITY,
-    ramp=_ARM_RAMP,
+    # The command filter's limits. Arms and head: the speed limits above, and limits on speeding
+    # up (rad/s²; the project's choice, no Unitree figure: an arm joint reaches the ramp's final
+    # 6 rad/s in 0.15 s). Fingers: no speed limit in the filter (inf), since the Inspire hand's
+    # own controller ramps its targets; the filter still clamps their range and rejects NaN.
+    acceleration=np.array([40.0] * 10 + [np.inf] * 12 + [20.0, 20.0]),
+    command_velocity=np.array(_ARM_VEL + _ARM_VEL + [np.inf] * 12 + [3.0, 3.0]),
+    # RHINO's released code: the arms' joint speed limit ramps from 1 to 6 rad/s over 3 s.
+    ramp=VelocityRamp(start=1.0, end=6.0, duration_s=3.0, groups=("left_arm", "right_arm")),
     key_point_names=KEY_POINT_NAMES,
 )
 

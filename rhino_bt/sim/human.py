@@ -331,23 +331,18 @@ def add_human(
             geom(f"{pre}_{finger}_2", cap, skin, hands=True, fromto=[0, 0, 0, 0, 0, -l2], size=[rad * 0.9, 0, 0])
             if finger != "ring":
                 bodies[f"{pre}_{finger}_2"].add_site(name=f"{pre}_{finger}_tip", pos=[0, 0, -l2], size=[0.006, 0, 0])
-    bottle = geom(
-        "human_right_hand",
-        cyl,
-        (0.2, 0.5, 0.25, 0.0),
-        size=[0.032, 0.11, 0],
-        pos=_mirror((0.02, -0.035, -0.055), "right"),
-        quat=[0.7071068, 0, 0.7071068, 0],
-    )
-    bottle.name = G.PROPS["cheers"]
-    phone = geom(
-        "human_right_hand",
-        box,
-        (0.05, 0.05, 0.06, 0.0),
-        size=[0.075, 0.005, 0.037],
-        pos=_mirror((0.075, -0.025, -0.055), "right"),
-    )
-    phone.name = G.PROPS["taking_photo"]
+
+    def prop(
+        gesture: str, kind: mujoco.mjtGeom, rgb: tuple[float, float, float], size: list[float], at: Sequence[float],
+        **kw: object,
+    ) -> None:
+        """The prop of ``gesture`` in the right hand, at ``at`` mirrored to that side (:func:`_mirror`):
+        transparent until the gesture shows it."""
+        g = geom("human_right_hand", kind, (*rgb, 0.0), hands=False, size=size, pos=_mirror(at, "right"), **kw)
+        g.name = G.PROPS[gesture]
+
+    prop("cheers", cyl, (0.2, 0.5, 0.25), [0.032, 0.11, 0], (0.02, -0.035, -0.055), quat=[0.7071068, 0, 0.7071068, 0])
+    prop("taking_photo", box, (0.05, 0.05, 0.06), [0.075, 0.005, 0.037], (0.075, -0.025, -0.055))
     spec.add_numeric(
         name="human_person", data=[float(person.seed), person.height, person.shoulder_width, person.arm_length]
     )

@@ -24,12 +24,12 @@ from __future__ import annotations
 import logging
 from typing import Any
 
-from rhino_bt.policies.base import Policy, ReturnPolicy
+from rhino_bt.policies.base import Policy
 from rhino_bt.policies.experts import book, dining, manipulation, motions, office  # noqa: F401  (they register their skills)
 from rhino_bt.policies.experts.base import ClearingIdle
 from rhino_bt.policies.sim_skills import SKILLS, motion_experts
-from rhino_bt.policies.sim_standin import ReachStandInPolicy
-from rhino_bt.policies.standin import ForcedOutcomes, ReturnToStartPolicy
+from rhino_bt.policies.sim_standin import SimStandInPolicies
+from rhino_bt.policies.standin import ForcedOutcomes
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Skill, SkillKind
@@ -41,8 +41,10 @@ _warned: set[str] = set()
 __all__ = ["SKILLS", "ExpertPolicies"]
 
 
-class ExpertPolicies:
-    """The experts' policy factory (module docstring).
+class ExpertPolicies(SimStandInPolicies):
+    """The experts' policy factory (module docstring): the stand-ins' factory, whose reach
+    stand-in is the fallback of a manipulation without an expert and whose return to the start
+    pose is the experts' too.
 
     Args:
         world: the simulated world.
@@ -60,11 +62,8 @@ class ExpertPolicies:
         human: Any = None,
         outcomes: ForcedOutcomes | None = None,
     ) -> None:
-        self.world = world
-        self.kinematics = kinematics
-        self.profile = profile
+        super().__init__(world, kinematics, profile, outcomes)
         self.human = human
-        self.outcomes = outcomes
 
     def policy_for(self, skill: Skill) -> Policy:
         """The policy that runs ``skill``."""
@@ -78,8 +77,4 @@ class ExpertPolicies:
         if skill.name not in _warned:
             _warned.add(skill.name)
             log.warning("no scripted expert for %r yet: running the reach stand-in", skill.name)
-        return ReachStandInPolicy(self.world, self.kinematics, self.profile, self.outcomes)
-
-    def return_policy(self, skill: Skill) -> ReturnPolicy:
-        """The return to the pose saved when ``skill`` started."""
-        return ReturnToStartPolicy(self.profile)
+        return super().policy_for(skill)

@@ -51,7 +51,8 @@ HAND_CLOSED = np.array([1.1, 0.5, 1.6, 1.6, 1.6, 1.6])
 HAND_PINCH = np.array([1.1, 0.45, 1.3, 1.3, 0.3, 0.3])
 """Finger targets for a thin object (thumb and two fingers)."""
 HAND_OPEN = np.zeros(6)
-_UP = np.array([0.0, 0.0, 1.0])
+UP = np.array([0.0, 0.0, 1.0])
+"""World up (+z): what the experts lift along and keep held objects level against."""
 RAISE_Z = 1.12
 """A hand below this height (m, world) is lifted over the table edge first."""
 TRANSIT_Z = 1.24
@@ -458,6 +459,74 @@ class ScriptedExpert:
     def taken(self) -> bool:
         """A human hand holds the object this skill hands over (:attr:`handed`)."""
         return bool(self.handed) and self.world.held_by_human(self.handed)
+
+    def rim_grasp_phases(self, q: np.ndarray, side: str, name: str, grip: np.ndarray, wait_s: float) -> Iterator[Phase]:
+        """The end of a grasp from above onto a rim (the plate a human offers, the cap): ``over``
+        (3 cm above the palm's ``grip``), ``down`` onto it, slowly, and ``close`` until the
+        ``side`` hand holds ``name`` (the grasp engages; at most ``wait_s`` more)."""
+        q = self.reach(q, side, grip + UP * 0.03)
+        yield Phase("over", q, min_s=0.6, speed=0.12)
+        q = self.reach(q, side, grip)
+        yield Phase("down", q, min_s=0.5, speed=0.08)
+        q = self.hand(q, side, HAND_CLOSED)
+        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds(side, name), wait_s=wait_s, early=True)
+
+    def wait_offer_phases(self, side: str, name: str) -> Iterator[Phase]:
+        """The start of every take from a human: the ``side`` hand open and raised, the head on
+        ``name``, then a wait of up to 14 s for a human hand to offer it (:meth:`offered_by_human`).
+        Whether it came, the caller asks :meth:`offered_by_human` again."""
+        q = self.look(self.hand(self.q(), side, HAND_OPEN), self.obj(name))
+        for phase in self.raise_phases(q, (side,)):
+            q = phase.target
+            yield phase
+        yield Phase("wait_offer", q, min_s=0.1, until=lambda: self.offered_by_human(name), wait_s=14.0)
+
+    def handover_phases(self, q: np.ndarray, side: str, back: np.ndarray, offer_speed: float = 0.15) -> Iterator[Phase]:
+        """The end of every hand-over: the ``side`` hand holds :attr:`handed` out at ``q`` until a
+        human hand takes it, then opens and draws back.
+
+        The phases: ``offer`` (the move to ``q``), ``wait_take`` (the robot offers the object, up
+        to 10 s), ``open``, ``back`` (``back`` from where the palm is once the hand is open, until
+        the success check holds). When nobody takes the object the plan ends there, holding it.
+
+        Args:
+            q: the held-out pose (solved for the held object, :func:`carry_reach`).
+            side: the hand that holds the object.
+            back: the palm's way back after the release (world, m; :meth:`release_phases`).
+            offer_speed: the offer move's ``speed`` (share of the velocity limits).
+        """
+        yield Phase("offer", q, min_s=1.0, speed=offer_speed)
+        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
+        if not self.taken():
+            return  # nobody takes it: keep holding it
+        yield from self.release_phases(q, side, back, open_s=0.4, wait_s=1.0, names=("open", "back"))
+
+    def release_phases(
+        self,
+        q: np.ndarray,
+        side: str,
+        away: np.ndarray,
+        *,
+        open_s: float = 0.5,
+        wait_s: float = 1.5,
+        names: tuple[str, str] = ("open", "up"),
+    ) -> Iterator[Phase]:
+        """The end of a skill that lets go: the ``side`` hand opens at ``q`` (held 0.2 s more, so
+        the object settles free), then its palm moves ``away`` from where it is once open, and the
+        phase waits for the success check.
+
+        Args:
+            q: the pose where the hand lets go.
+            side: the hand.
+            away: the palm's move after the release (world, m).
+            open_s: the shortest opening.
+            wait_s: the longest wait for the success check after the move away.
+            names: the two phases' names (the opening, the move away).
+        """
+        q = self.hand(q, side, HAND_OPEN)
+        yield Phase(names[0], q, min_s=open_s, speed=1.0, hold_s=0.2)
+        q = self.reach(q, side, self.world.palm_pos(side) + away)
+        yield Phase(names[1], q, min_s=0.6, until=self.success, wait_s=wait_s)
 
     def plan(self) -> Iterator[Phase]:
         """The skill's phases (overridden by each expert)."""
@@ -961,7 +1030,7 @@ def carry_reach(
         res = pos - goal
         if level > 0.0:
             axis = f[:3, :3] @ zrel
-            res = np.concatenate([res, level * (axis - _UP if upright else axis[:2])])
+            res = np.concatenate([res, level * (axis - UP if upright else axis[:2])])
         out: np.ndarray = res
         return out
 

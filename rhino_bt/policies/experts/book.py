@@ -34,11 +34,10 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from rhino_bt.policies.experts.base import HAND_OPEN, RAISE_Z, Phase, ScriptedExpert, carry_reach, solve_arm
+from rhino_bt.policies.experts.base import HAND_OPEN, RAISE_Z, UP, Phase, ScriptedExpert, carry_reach, solve_arm
 from rhino_bt.policies.sim_skills import SimSkill, register_all, takes
 from rhino_bt.sim import success
 
-_UP = np.array([0.0, 0.0, 1.0])
 _FORWARD = np.array([1.0, 0.0, 0.0])
 _LEFT = np.array([0.0, 1.0, 0.0])
 
@@ -177,10 +176,10 @@ class PickBook(ScriptedExpert):
             return
         q = self.q()  # the fingers stay where they met the cover
         grip = self.world.palm_pos("left")
-        for phase in self.line(q, grip, grip + _UP * self.lift_m, "lift", 1):
+        for phase in self.line(q, grip, grip + UP * self.lift_m, "lift", 1):
             q = phase.target
             yield phase
-        lifted = grip + _UP * self.lift_m
+        lifted = grip + UP * self.lift_m
         for phase in self.line(q, lifted, lifted - _FORWARD * self.out_m, "out", 4):
             q = phase.target
             yield phase
@@ -189,14 +188,7 @@ class PickBook(ScriptedExpert):
         q = carry_reach(self, q, "left", "book", above, level=0.3)
         yield Phase("up", q, min_s=0.8, speed=0.1)
         q = carry_reach(self, q, "left", "book", self.give_at, level=0.3)
-        yield Phase("offer", q, min_s=1.0, speed=0.1)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
-        if not self.taken():
-            return  # nobody takes it: keep holding the book
-        q = self.hand(q, "left", HAND_OPEN)
-        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
-        q = self.reach(q, "left", self.world.palm_pos("left") + np.array([-0.10, -0.05, 0.03]))
-        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+        yield from self.handover_phases(q, "left", np.array([-0.10, -0.05, 0.03]), offer_speed=0.1)
 
 
 SKILLS = register_all(

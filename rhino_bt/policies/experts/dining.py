@@ -31,6 +31,7 @@ from rhino_bt.policies.experts.base import (
     HAND_OPEN,
     PROGRESS_CAP,
     RAISE_Z,
+    UP,
     Phase,
     Reaction,
     ReactionMode,
@@ -45,7 +46,6 @@ from rhino_bt.signals import Observation
 from rhino_bt.sim import success
 from rhino_bt.sim.success import STACK_TOP_Z
 
-_UP = np.array([0.0, 0.0, 1.0])
 log = logging.getLogger(__name__)
 
 
@@ -94,13 +94,11 @@ class PickPlateFromTable(ScriptedExpert):
         q = self.hand(q, "left", HAND_CLOSED)
         yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=0.8, early=True)
         for side in ("left", "right"):
-            q = self.reach(q, side, self.world.palm_pos(side) + _UP * 0.12)
+            q = self.reach(q, side, self.world.palm_pos(side) + UP * 0.12)
         yield Phase("lift", q, min_s=1.0, speed=0.12)
-        q = self.hand(q, "right", HAND_OPEN)
-        yield Phase("let_go", q, min_s=0.4, speed=1.0, hold_s=0.2)
-        # up and back, not sideways: the can may stand beside the plate
-        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.06, 0.0, 0.08]))
-        yield Phase("right_away", q, min_s=0.6, until=self.success, wait_s=1.0)
+        # the right hand lets go, up and back, not sideways: the can may stand beside the plate
+        away = np.array([-0.06, 0.0, 0.08])
+        yield from self.release_phases(q, "right", away, open_s=0.4, wait_s=1.0, names=("let_go", "right_away"))
 
 
 class GetPlateFromHuman(ScriptedExpert):
@@ -112,17 +110,11 @@ class GetPlateFromHuman(ScriptedExpert):
     rim_in = 0.08
     press_z = 0.02
 
-    def offered(self) -> bool:
-        """A human hand holds the plate up, still (the handing gesture has brought it)."""
-        return self.offered_by_human("plate")
-
     def plan(self) -> Iterator[Phase]:
-        q = self.look(self.hand(self.q(), "left", HAND_OPEN), self.obj("plate"))
-        for phase in self.raise_phases(q, ("left",)):
+        for phase in self.wait_offer_phases("left", "plate"):  # until the handing gesture brings it
             q = phase.target
             yield phase
-        yield Phase("wait_offer", q, min_s=0.1, until=self.offered, wait_s=14.0)
-        if not self.offered():
+        if not self.offered_by_human("plate"):
             return  # nobody offers the plate: never take it from the table instead
         p = self.obj("plate")
         top = p[2] + PLATE_HALF_H
@@ -137,12 +129,9 @@ class GetPlateFromHuman(ScriptedExpert):
         # another branch): a hand turned otherwise closed its fingers through the plate
         q = self.reach_from_raise(q, "left", grip + np.array([-0.05, 0.04, 0.10]))
         yield Phase("above", q, min_s=0.8)
-        q = self.reach(q, "left", grip + _UP * 0.03)
-        yield Phase("over", q, min_s=0.6, speed=0.12)
-        q = self.reach(q, "left", grip)
-        yield Phase("down", q, min_s=0.5, speed=0.08)
-        q = self.hand(q, "left", HAND_CLOSED)
-        yield Phase("close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("left", "plate"), wait_s=1.0, early=True)
+        for phase in self.rim_grasp_phases(q, "left", "plate", grip, wait_s=1.0):
+            q = phase.target
+            yield phase
         yield Phase(
             "wait_release", q, min_s=0.1, until=lambda: self.world.holder_of("plate") == "robot_left", wait_s=1.5
         )
@@ -169,14 +158,7 @@ class HandoverPlate(ScriptedExpert):
         q = carry_reach(self, q, "left", "plate", np.array([plate[0], plate[1], self.give_at[2] + 0.04]), level=0.3)
         yield Phase("lift", q, min_s=0.6, speed=0.15)
         q = carry_reach(self, q, "left", "plate", self.give_at, level=0.3)
-        yield Phase("offer", q, min_s=1.0, speed=0.15)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
-        if not self.taken():
-            return  # nobody takes it: keep holding the plate
-        q = self.hand(q, "left", HAND_OPEN)
-        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
-        q = self.reach(q, "left", self.world.palm_pos("left") + np.array([-0.10, 0.03, 0.05]))
-        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+        yield from self.handover_phases(q, "left", np.array([-0.10, 0.03, 0.05]))
 
 
 class PickTissue(ScriptedExpert):
@@ -215,18 +197,11 @@ class PickTissue(ScriptedExpert):
         )
         if not self.holds("left", "tissue"):
             return
-        q = self.reach(q, "left", self.world.palm_pos("left") + _UP * 0.12)
+        q = self.reach(q, "left", self.world.palm_pos("left") + UP * 0.12)
         yield Phase("pull", q, min_s=0.8, speed=0.12)
         q = self.look(q, self.give_at)
         q = carry_reach(self, q, "left", "tissue", self.give_at)
-        yield Phase("offer", q, min_s=1.0, speed=0.15)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
-        if not self.taken():
-            return
-        q = self.hand(q, "left", HAND_OPEN)
-        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
-        q = self.reach(q, "left", self.world.palm_pos("left") + np.array([-0.10, 0.03, 0.05]))
-        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+        yield from self.handover_phases(q, "left", np.array([-0.10, 0.03, 0.05]))
 
 
 PLATE_RADIUS = 0.11
@@ -310,7 +285,7 @@ class PlacePlateToStack(PlaceExpert):
         q = self.look(self.q(), spot)
         q = carry_reach(self, q, side, "plate", np.array([plate[0], plate[1], spot[2] + 0.22]), level=0.3)
         yield Phase("lift", q, min_s=0.6, speed=0.15)
-        over_at, down_at = spot + _UP * 0.22, spot + _UP * 0.01
+        over_at, down_at = spot + UP * 0.22, spot + UP * 0.01
         over = carry_reach(self, q, side, "plate", over_at, level=0.3)
         down = carry_reach(self, over, side, "plate", down_at, level=0.3)
         miss = float(np.linalg.norm(carried_centre(self, down, side, "plate") - down_at))
@@ -386,7 +361,7 @@ class BrushWithSponge(ScriptedExpert):
         sponge_start = self.obj("sponge")
         q = carry_reach(self, q, "right", "sponge", np.array([*sponge_start[:2], plate_at[2] + 0.15]))
         yield Phase("present", q, min_s=1.0, speed=0.15)
-        q = carry_reach(self, q, "right", "sponge", plate_at + _UP * 0.12)
+        q = carry_reach(self, q, "right", "sponge", plate_at + UP * 0.12)
         yield Phase("over", q, min_s=0.8, speed=0.15)
         k = 0
         while True:

@@ -21,6 +21,7 @@ from rhino_bt.policies.experts.base import (
     HAND_CLOSED,
     HAND_OPEN,
     TRANSIT_FAR_M,
+    UP,
     Phase,
     Reaction,
     ScriptedExpert,
@@ -32,7 +33,6 @@ from rhino_bt.policies.experts.base import (
 from rhino_bt.policies.sim_skills import SimSkill, register_all
 from rhino_bt.sim import success
 
-_UP = np.array([0.0, 0.0, 1.0])
 _UPRIGHT_OK = 2e-5
 """An upright reach this close (squared residual: ~4 mm, ~2 degrees) is taken."""
 
@@ -100,9 +100,9 @@ class PickExpert(ScriptedExpert):
             yield phase
         # solved from the raise pose, not from where the last skill or motion left the arm:
         # position alone leaves the hand's turn free, and the grasp below needs it as always
-        q = self.reach_from_raise(q, side, g + out + _UP * self.hover_m)
+        q = self.reach_from_raise(q, side, g + out + UP * self.hover_m)
         yield Phase("above", q, min_s=0.8)
-        q = self.reach(q, side, g + out * 0.5 + _UP * 0.01)
+        q = self.reach(q, side, g + out * 0.5 + UP * 0.01)
         yield Phase("down", q, min_s=0.6, speed=0.15)
         q = self.reach(q, side, self.grasp_point())
         yield Phase("in", q, min_s=0.4, speed=0.1)
@@ -165,14 +165,11 @@ class PlaceExpert(ScriptedExpert):
             for step in steps if clear else ():
                 q = step.target
                 yield step
-        q = carry_reach(self, q, side, name, spot + _UP * 0.10, level=0.3)
+        q = carry_reach(self, q, side, name, spot + UP * 0.10, level=0.3)
         yield Phase("over", q, min_s=0.8)
-        q = carry_reach(self, q, side, name, spot + _UP * 0.005, level=0.3)
+        q = carry_reach(self, q, side, name, spot + UP * 0.005, level=0.3)
         yield Phase("down", q, min_s=0.8, speed=0.1)
-        q = self.hand(q, side, HAND_OPEN)
-        yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)
-        q = self.reach(q, side, self.world.palm_pos(side) - _UP * 0.0 + np.array([-0.05, 0.0, 0.10]))
-        yield Phase("up", q, min_s=0.6, until=self.success, wait_s=1.5)
+        yield from self.release_phases(q, side, np.array([-0.05, 0.0, 0.10]))
 
 
 class PickCan(PickExpert):
@@ -347,7 +344,7 @@ class StampPaper(ScriptedExpert):
         best, best_clear = mid, -np.inf
         for rise in (0.05, 0.10, 0.15, 0.20):
             p = self._stamp_pose(mid, rel)[0]
-            cand = self.reach(mid, "right", self.palm_of(mid, "right") + _UP * (max(p[2], floor) - p[2] + rise))
+            cand = self.reach(mid, "right", self.palm_of(mid, "right") + UP * (max(p[2], floor) - p[2] + rise))
             clear = min(self._clearance(qa, cand, rel), self._clearance(cand, qb, rel))
             if clear > best_clear:
                 best, best_clear = cand, clear
@@ -363,12 +360,12 @@ class StampPaper(ScriptedExpert):
         top = np.array([paper[0], paper[1], paper[2] + self.world.objects["paper"].half_size[2]])
         q0 = self.look(self.q(), paper)
         here = self.obj("stamp")
-        lift = self.reach(q0, "right", self.palm_of(q0, "right") + _UP * max(0.0, top[2] + 0.12 - here[2]))
+        lift = self.reach(q0, "right", self.palm_of(q0, "right") + UP * max(0.0, top[2] + 0.12 - here[2]))
         yield Phase("lift", lift, min_s=0.6)
-        q = self.reach_upright(lift, rel, top - _UP * 0.02)
+        q = self.reach_upright(lift, rel, top - UP * 0.02)
         # straight up from the press pose on the same IK branch (the stamp need not be quite
         # upright there), so the press itself is a short move
-        goal = top + _UP * 0.06
+        goal = top + UP * 0.06
         for tilt in (self.tilt_weight, 0.05, 0.0):  # less upright rather than off the press's IK branch
             over = self.reach_upright(q, rel, goal, seeds=False, tilt=tilt)
             if float(np.linalg.norm(self._stamp_pose(over, rel)[0] - goal)) <= 0.01:
@@ -379,7 +376,7 @@ class StampPaper(ScriptedExpert):
         yield Phase("over", over, min_s=0.8)
         yield Phase("press", q, min_s=2.0, speed=0.06, until=lambda: self.world.stamp_marks > marks0, early=True)
         q = self.q()
-        q = self.reach(q, "right", self.palm_of(q, "right") + _UP * 0.08)
+        q = self.reach(q, "right", self.palm_of(q, "right") + UP * 0.08)
         yield Phase("up", q, min_s=0.5)  # straight up from where the press stopped: no second touch
 
 

@@ -26,8 +26,8 @@ from collections.abc import Iterator
 import numpy as np
 
 from rhino_bt.policies.experts.base import (
-    HAND_CLOSED,
     HAND_OPEN,
+    UP,
     Phase,
     ScriptedExpert,
     carry_reach,
@@ -38,8 +38,6 @@ from rhino_bt.policies.experts.base import (
 from rhino_bt.policies.sim_skills import SimSkill, offers, register_all, takes
 from rhino_bt.sim import success
 from rhino_bt.sim.success import RACK_TOP_Z
-
-_UP = np.array([0.0, 0.0, 1.0])
 
 HAND_POINT = np.array([1.1, 0.5, 0.0, 1.6, 1.6, 1.6])
 """Finger targets of a pointing hand: index straight, thumb and the other fingers closed."""
@@ -114,7 +112,7 @@ class ToggleLamp(ScriptedExpert):
 
     def plan(self) -> Iterator[Phase]:
         lamp0 = self.world.lamp_on
-        top = self.obj("lamp_switch") + _UP * BUTTON_TOP
+        top = self.obj("lamp_switch") + UP * BUTTON_TOP
         q = self.look(self.hand(self.q(), "left", HAND_POINT), top)
         for phase in self.raise_phases(q, ("left",)):
             q = phase.target
@@ -122,11 +120,11 @@ class ToggleLamp(ScriptedExpert):
         # solved from the raise pose, not from where the last skill left the arm: from an arm
         # still swinging down after handing the book over, the press pose came out on a branch
         # whose fingertip stopped on the lamp's shade, 4 cm short of the button (office layout 0)
-        press = self.arm_from(q, "left", self.tip_reach(self.canonical_raise(q, "left"), top - _UP * 0.012))
-        over = self.tip_reach(press, top + _UP * 0.06)
+        press = self.arm_from(q, "left", self.tip_reach(self.canonical_raise(q, "left"), top - UP * 0.012))
+        over = self.tip_reach(press, top + UP * 0.06)
         yield Phase("over", over, min_s=0.8)
         yield Phase("press", press, min_s=1.2, speed=0.06, until=lambda: self.world.lamp_on != lamp0, early=True)
-        up = self.tip_reach(self.q(), top + _UP * 0.08)
+        up = self.tip_reach(self.q(), top + UP * 0.08)
         yield Phase("up", self.hand(up, "left", HAND_OPEN), min_s=0.6, until=self.success, wait_s=0.5)
 
 
@@ -159,14 +157,7 @@ class _CapExpert(ScriptedExpert):
             yield Phase("rise", q, min_s=0.5, speed=0.2)
         q = self.reach(q, "right", above)
         yield Phase("above", q, min_s=0.8)
-        q = self.reach(q, "right", grip + _UP * 0.03)
-        yield Phase("over", q, min_s=0.6, speed=0.12)
-        q = self.reach(q, "right", grip)
-        yield Phase("down", q, min_s=0.5, speed=0.08)
-        q = self.hand(q, "right", HAND_CLOSED)
-        yield Phase(
-            "close", q, min_s=0.6, speed=1.0, until=lambda: self.holds("right", "cap"), wait_s=2.0, early=True
-        )
+        yield from self.rim_grasp_phases(q, "right", "cap", grip, wait_s=2.0)
 
 
 class SettleCap(_CapExpert):
@@ -180,20 +171,14 @@ class SettleCap(_CapExpert):
 
     expected_phases = 10
 
-    def offered(self) -> bool:
-        """A human hand holds the cap up, still."""
-        return self.offered_by_human("cap")
-
     def plan(self) -> Iterator[Phase]:
         if self.holds("right", "cap"):
             yield from self.rack_phases(self.q())
             return
-        q = self.look(self.hand(self.q(), "right", HAND_OPEN), self.obj("cap"))
-        for phase in self.raise_phases(q, ("right",)):
+        for phase in self.wait_offer_phases("right", "cap"):
             q = phase.target
             yield phase
-        yield Phase("wait_offer", q, min_s=0.1, until=self.offered, wait_s=14.0)
-        if not self.offered():
+        if not self.offered_by_human("cap"):
             return  # nobody offers the cap
         for phase in self.grasp_phases(q):
             q = phase.target
@@ -212,14 +197,11 @@ class SettleCap(_CapExpert):
         q = self.look(q, spot)
         q = carry_reach(self, q, "right", "cap", np.array([*self.obj("cap")[:2], spot[2] + 0.14]), level=0.3)
         yield Phase("lift", q, min_s=0.6, speed=0.15)
-        q = carry_reach(self, q, "right", "cap", spot + _UP * 0.10, level=0.3)
+        q = carry_reach(self, q, "right", "cap", spot + UP * 0.10, level=0.3)
         yield Phase("over_rack", q, min_s=1.0, speed=0.15)
-        q = carry_reach(self, q, "right", "cap", spot + _UP * 0.01, level=0.3)
+        q = carry_reach(self, q, "right", "cap", spot + UP * 0.01, level=0.3)
         yield Phase("down_rack", q, min_s=0.8, speed=0.08)
-        q = self.hand(q, "right", HAND_OPEN)
-        yield Phase("open", q, min_s=0.5, speed=1.0, hold_s=0.2)
-        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.05, 0.0, 0.10]))
-        yield Phase("up", q, min_s=0.6, until=self.success, wait_s=1.5)
+        yield from self.release_phases(q, "right", np.array([-0.05, 0.0, 0.10]))
 
 
 class HandoverCap(_CapExpert):
@@ -242,18 +224,11 @@ class HandoverCap(_CapExpert):
             yield phase
         if not self.holds("right", "cap"):
             return
-        q = carry_reach(self, q, "right", "cap", self.obj("cap") + _UP * 0.08, level=0.3)
+        q = carry_reach(self, q, "right", "cap", self.obj("cap") + UP * 0.08, level=0.3)
         yield Phase("lift", q, min_s=0.6, speed=0.12)
         q = self.look(q, self.give_at)
         q = carry_reach(self, q, "right", "cap", self.give_at, level=0.3)
-        yield Phase("offer", q, min_s=1.0, speed=0.15)
-        yield Phase("wait_take", q, min_s=0.1, until=self.taken, wait_s=10.0, offer=self.handed)
-        if not self.taken():
-            return  # nobody takes it: keep holding the cap
-        q = self.hand(q, "right", HAND_OPEN)
-        yield Phase("open", q, min_s=0.4, speed=1.0, hold_s=0.2)
-        q = self.reach(q, "right", self.world.palm_pos("right") + np.array([-0.10, -0.03, 0.05]))
-        yield Phase("back", q, min_s=0.6, until=self.success, wait_s=1.0)
+        yield from self.handover_phases(q, "right", np.array([-0.10, -0.03, 0.05]))
 
 
 SKILLS = register_all(
