@@ -17,6 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+HAND_POINTS: tuple[str, ...] = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
+"""The five points perception reports per hand, in the order of ``HumanObservation.hand_points``."""
+
+HUMAN_POINT_NAMES: tuple[str, ...] = tuple(f"{side}_{kind}" for side in ("left", "right") for kind in HAND_POINTS)
+"""The ten human hand points by name, left hand first (the order of ``hand_points``' rows)."""
+
 
 @dataclass(frozen=True)
 class RobotState:

@@ -13,11 +13,11 @@ from rhino_bt.compile import compile_tree
 from rhino_bt.dsl import load_scenario
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.nodes.blackboard import TickClock
-from rhino_bt.nodes.safety import HAND_POINT_KINDS, HUMAN_POINT_NAMES, SafetyMonitor, nearest_pair
+from rhino_bt.nodes.safety import SafetyMonitor, nearest_pair
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import H1, KEY_POINT_NAMES
 from rhino_bt.scenario import SafetyParams
-from rhino_bt.signals import HumanObservation, Observation, RobotState
+from rhino_bt.signals import HUMAN_POINT_NAMES, HumanObservation, Observation, RobotState
 
 ROOT = Path(__file__).resolve().parent.parent
 PARAMS = SafetyParams(threshold_m=0.10, resume_margin_m=0.02, resume_frames=5, perception_timeout_frames=3)
@@ -31,10 +31,10 @@ def hands_at(distance: float) -> np.ndarray:
     return hands
 
 
-def test_hand_point_names_match_the_simulated_perception() -> None:
-    from rhino_bt.sim.perception import HAND_POINTS
+def test_hand_point_names_match_the_simulated_perceptions_sites() -> None:
+    from rhino_bt.sim.perception import HAND_POINT_SITES
 
-    assert HAND_POINT_KINDS == HAND_POINTS
+    assert tuple(f"human_{name}" for name in HUMAN_POINT_NAMES) == HAND_POINT_SITES  # the same order
     assert HUMAN_POINT_NAMES[0] == "left_wrist" and HUMAN_POINT_NAMES[-1] == "right_pinky_tip"
     assert H1.key_point_names == KEY_POINT_NAMES and len(KEY_POINT_NAMES) == 14
 

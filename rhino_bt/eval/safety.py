@@ -72,7 +72,7 @@ from rhino_bt.eval.support import require_sim, resolve_scenario
 from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.runtime.loop import TickFrame
 from rhino_bt.scenario import HandNearEvent, Scenario, TimelineEvent
-from rhino_bt.sim.perception import HAND_POINTS
+from rhino_bt.sim.perception import HAND_POINT_SITES
 
 HOLD_S = 1.0
 """How long the intruding hand stays at full reach (s)."""
@@ -236,7 +236,7 @@ class _Measure:
         world = rig.world
         self.rig = rig
         self.robot_sites = _site_ids(world.model, KEY_POINT_NAMES)
-        self.hand_sites = _site_ids(world.model, [f"human_{s}_{p}" for s in ("left", "right") for p in HAND_POINTS])
+        self.hand_sites = _site_ids(world.model, HAND_POINT_SITES)
         self.wrists = {s: world.model.site(f"{s}_kp_wrist").id for s in ("left", "right")}
         self.arms = arm_joints
         self.threshold = rig.scenario.safety.threshold_m

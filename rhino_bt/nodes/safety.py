@@ -6,7 +6,7 @@ SafetySupervisor (every tick, before anything else):
   *measured* joints (the ``key_points`` callable, e.g. pinocchio's
   :class:`~rhino_bt.robots.kinematics.H1Kinematics`; without one, the points the backend
   reports), and the human's 10 hand points (wrist and four fingertips per hand,
-  :data:`HUMAN_POINT_NAMES`) from the observation.
+  :data:`rhino_bt.signals.HUMAN_POINT_NAMES`) from the observation.
 - Minimum distance between the two sets, and the pair that attains it.
 - Unsafe when that distance is below ``threshold_m``, or when there has been no human
   observation for ``perception_timeout_frames`` ticks (fail safe: what cannot be seen may be
@@ -43,13 +43,6 @@ from rhino_bt.signals import Command, Observation
 
 KeyPoints = Callable[[np.ndarray], np.ndarray]
 """Joint positions -> robot safety key points (N x 3), e.g. forward kinematics."""
-
-HAND_POINT_KINDS: tuple[str, ...] = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
-"""The five points per hand, in the order of ``HumanObservation.hand_points`` (the simulated
-perception's ``HAND_POINTS``; a test keeps the two equal)."""
-
-HUMAN_POINT_NAMES: tuple[str, ...] = tuple(f"{side}_{kind}" for side in ("left", "right") for kind in HAND_POINT_KINDS)
-"""The ten human hand points by name, left hand first (the tick log's ``nearest_pair``)."""
 
 
 @dataclass(frozen=True)

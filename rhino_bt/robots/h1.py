@@ -1,14 +1,16 @@
 """The Unitree H1 upper body with Inspire hands and a 2-DoF active head, as a robot profile.
 
-Joint names, ranges and speed limits are from Unitree's H1 URDF: per arm shoulder
+Joint names, ranges and speed limits are from Unitree's H1 URDF with Inspire hands
+(``h1_with_hand.urdf`` of Unitree's ``unitree_ros``): per arm shoulder
 pitch/roll/yaw, elbow and wrist roll; per hand the six actuated Inspire
 joints; the head's yaw and pitch servos (not in any Unitree file: their ranges here are the
 project's choice for the TeleVision-style active head).
 
 Also defined here, because every consumer of the joint vector needs the same values: the
 position-servo gains and torque limits per joint (the simulator's actuators), and the names
-of the 14 safety key points of docs/safety.md (seven per arm, left arm first), which the model
-file carries as sites and :mod:`rhino_bt.robots.kinematics` computes with pinocchio.
+of the 14 safety key points (the paper's "14 key points across each arm", read as seven per arm,
+left arm first; docs/safety.md), which the model file carries as sites and
+:mod:`rhino_bt.robots.kinematics` computes with pinocchio.
 """
 
 from __future__ import annotations
@@ -38,6 +40,11 @@ JOINT_NAMES: tuple[str, ...] = (
     "head_yaw_joint",
     "head_pitch_joint",
 )
+
+ARM_MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
+"""The signs that mirror a left-arm pose to the right arm (shoulder pitch and elbow keep theirs;
+shoulder roll, shoulder yaw and wrist roll flip, as the two arms' joint axes do in Unitree's H1
+URDF)."""
 
 GROUPS = build_groups([("left_arm", 5), ("right_arm", 5), ("left_hand", 6), ("right_hand", 6), ("head", 2)])
 
@@ -127,7 +134,7 @@ PROFILES: dict[str, RobotProfile] = {"h1": H1}
 
 
 # ----------------------------------------------------------------------------- the real H1 over DDS
-# the unitree_go IDL: the unitree_go LowCmd_/LowState_ have 20 motor slots; the right arm comes first.
+# the unitree_go IDL: LowCmd_/LowState_ have 20 motor slots; Unitree's H1 examples: the right arm's come first.
 
 DDS_ARM_MOTORS: dict[str, int] = {
     "right_shoulder_pitch_joint": 12,
@@ -144,11 +151,11 @@ DDS_ARM_MOTORS: dict[str, int] = {
 DDS_LOCKED_MOTORS: tuple[int, ...] = (0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11)
 """Legs and torso: locked at the pose measured at start (slot 9 is unused)."""
 DDS_LOCKED_KP = 300.0
-"""Gain that locks the legs and torso (Unitree's xr_teleoperate H1 arm controller, the unitree_go IDL)."""
+"""Gain that locks the legs and torso (Unitree's xr_teleoperate H1 arm controller)."""
 DDS_LOCKED_KD = 5.0
 """Damping of the locked legs and torso, and of every motor once released."""
 DDS_WEAK_MOTORS: frozenset[int] = frozenset({10, 11, *DDS_ARM_MOTORS.values()})
-"""Ankles and arms: mode 0x01 ("weak" motors); the others take 0x0A (the unitree_go IDL)."""
+"""Ankles and arms: mode 0x01 ("weak" motors); the others take 0x0A (Unitree's H1 low-level examples)."""
 
 DDS_WRIST = "held"
 """How the wrist roll (``*_hand_joint``) is driven over DDS: it has no slot in the public
@@ -169,8 +176,8 @@ INSPIRE_ORDER: tuple[str, ...] = tuple(
         "thumb_proximal_yaw",
     )
 )
-"""The profile joint of each Inspire DDS slot (the unitree_go IDL: right hand first; pinky, ring, middle,
-index, thumb bend, thumb rotation)."""
+"""The profile joint of each Inspire DDS slot (the H1's Inspire hand service, Unitree's DFX examples:
+right hand first; pinky, ring, middle, index, thumb bend, thumb rotation)."""
 
 _INSPIRE_RANGE = {"pinky_proximal": (0.0, 1.7), "ring_proximal": (0.0, 1.7), "middle_proximal": (0.0, 1.7),
                   "index_proximal": (0.0, 1.7), "thumb_proximal_pitch": (0.0, 0.5),

@@ -44,13 +44,13 @@ from rhino_bt.intent.debouncer import Debouncer, IntentReading
 from rhino_bt.intent.source import IntentionSource
 from rhino_bt.nodes.blackboard import TickClock
 from rhino_bt.nodes.planner import PlannerState, Refusal, Unserved
-from rhino_bt.nodes.safety import HUMAN_POINT_NAMES, SafetyReport
+from rhino_bt.nodes.safety import SafetyReport
 from rhino_bt.runtime.clock import Clock
 from rhino_bt.runtime.command_filter import CommandFilter, FilterAction
 from rhino_bt.runtime.log import TickLog
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import Scenario, SkillResult
-from rhino_bt.signals import Command, Observation
+from rhino_bt.signals import HUMAN_POINT_NAMES, Command, Observation
 
 log = logging.getLogger(__name__)
 

@@ -35,15 +35,15 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from rhino_bt.signals import HumanFeatures, HumanObservation
+from rhino_bt.signals import HUMAN_POINT_NAMES, HumanFeatures, HumanObservation
 from rhino_bt.sim.gestures import FINGERS, PROPS, SIDES
 from rhino_bt.worlds import WORLDS
 
 SCENARIO_OBJECTS: dict[str, tuple[str, ...]] = {name: world.perceived for name, world in WORLDS.items()}
 """The fixed 5-way object list of each world (the registry's): the order of the nearest-object one-hot."""
 
-HAND_POINTS: tuple[str, ...] = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
-"""The five points per hand, in the order of ``HumanObservation.hand_points``."""
+HAND_POINT_SITES: tuple[str, ...] = tuple(f"human_{name}" for name in HUMAN_POINT_NAMES)
+"""The simulated human's sites of the ten hand points, in the order of ``hand_points``' rows."""
 
 ROTATION_BODIES: tuple[str, ...] = tuple(f"human_{s}_{seg}" for s in SIDES for seg in ("upper_arm", "forearm", "hand"))
 """The segments whose rotations are the shoulder, elbow and wrist features, L then R."""
@@ -195,7 +195,7 @@ class HumanSensor:
         self.image_size = image_size
         self.camera = _name_id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         self.fovy = float(model.cam_fovy[self.camera])
-        self.points = np.array([_name_id(model, site, f"human_{s}_{p}") for s in SIDES for p in HAND_POINTS])
+        self.points = np.array([_name_id(model, site, name) for name in HAND_POINT_SITES])
         self.head = _name_id(model, site, "human_head")
         self.rot_bodies = np.array([_name_id(model, body, n) for n in ROTATION_BODIES])
         props = {int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n)) for n in PROPS.values()}

@@ -33,7 +33,7 @@ import numpy as np
 
 from rhino_bt.errors import RhinoError
 from rhino_bt.robots.h1 import KEY_POINT_NAMES
-from rhino_bt.sim.perception import HAND_POINTS
+from rhino_bt.sim.perception import HAND_POINT_SITES
 
 _BAND_PX = 44
 SAFE_RGBA = (0.15, 0.85, 0.25, 0.45)
@@ -73,7 +73,7 @@ def marker_sites(model: mujoco.MjModel) -> np.ndarray:
 
     Sites a model lacks (a world without the human) are left out.
     """
-    names = [*KEY_POINT_NAMES, *(f"human_{s}_{p}" for s in ("left", "right") for p in HAND_POINTS)]
+    names = [*KEY_POINT_NAMES, *HAND_POINT_SITES]
     ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n) for n in names]
     return np.array([i for i in ids if i >= 0], dtype=int)
 

@@ -33,6 +33,7 @@ import numpy as np
 
 from rhino_bt.policies.base import PolicyInput, PolicyOutput
 from rhino_bt.policies.sim_skills import SKILLS
+from rhino_bt.robots.h1 import ARM_MIRROR
 from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
@@ -110,10 +111,6 @@ _IK_SEEDS = (
 )
 
 
-_MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
-"""Sign of each arm joint from the left arm to the right's mirror pose."""
-
-
 def working_profile(profile: RobotProfile) -> RobotProfile:
     """``profile`` with each shoulder's yaw range cut to :data:`SHOULDER_YAW_WORK_RAD` outward.
 
@@ -142,7 +139,7 @@ def seed_poses(profile: RobotProfile, q: np.ndarray, side: str) -> list[np.ndarr
     out = []
     for seed in _IK_SEEDS:
         q0 = q.copy()
-        q0[sl] = seed if side == "left" else seed * _MIRROR
+        q0[sl] = seed if side == "left" else seed * ARM_MIRROR
         out.append(q0)
     return out
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from itertools import pairwise
 
+import mujoco
 import numpy as np
 
 from rhino_bt.policies.experts.base import (
@@ -32,6 +33,7 @@ from rhino_bt.policies.experts.base import (
 )
 from rhino_bt.policies.sim_skills import SimSkill, register_all
 from rhino_bt.sim import success
+from rhino_bt.sim.perception import HAND_POINT_SITES
 
 _UPRIGHT_OK = 2e-5
 """An upright reach this close (squared residual: ~4 mm, ~2 degrees) is taken."""
@@ -213,19 +215,10 @@ class PlaceStamp(PlaceExpert):
     carry_across = False
 
 
-_HUMAN_POINTS = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
-
-
 def human_hand_points(expert: ScriptedExpert) -> np.ndarray:
     """World positions of the human's hand sites (``human_{side}_{wrist,..._tip}``); (0, 3) without a human."""
     m, d = expert.world.model, expert.world.data
-    import mujoco
-
-    ids = [
-        mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"human_{side}_{p}")
-        for side in ("left", "right")
-        for p in _HUMAN_POINTS
-    ]
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name) for name in HAND_POINT_SITES]
     ids = [i for i in ids if i >= 0]
     pts: np.ndarray = d.site_xpos[ids].copy() if ids else np.zeros((0, 3))
     return pts

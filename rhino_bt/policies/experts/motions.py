@@ -50,7 +50,7 @@ from rhino_bt.policies.experts.base import (
     carry_reach,
 )
 from rhino_bt.policies.sim_skills import SimSkill, register_all
-from rhino_bt.robots.h1 import KEY_POINT_NAMES
+from rhino_bt.robots.h1 import ARM_MIRROR, KEY_POINT_NAMES
 from rhino_bt.robots.ik import look_at, solve_reach
 from rhino_bt.robots.kinematics import H1Kinematics
 from rhino_bt.robots.profile import RobotProfile
@@ -58,6 +58,7 @@ from rhino_bt.scenario import DEFAULT_RATE_HZ, Skill
 from rhino_bt.signals import Observation
 from rhino_bt.sim import success
 from rhino_bt.sim.layout import TABLE_TOP
+from rhino_bt.sim.perception import HAND_POINT_SITES
 from rhino_bt.sim.world import World
 
 SMOOTH_S = 0.15
@@ -106,9 +107,6 @@ stretched further to the bottle has no turn left to keep the can upright."""
 CHEERS_SHORT_M = 0.06
 """The can hand stops this far short of the bottle (toward the robot)."""
 
-_MIRROR = np.array([1.0, -1.0, -1.0, 1.0, -1.0])
-"""Left-arm joints -> the mirrored right-arm joints (Unitree's convention)."""
-
 # arm poses for the left arm (mirrored for the right): shoulder pitch, roll, yaw, elbow, wrist roll
 _WAVE_ARM = np.array([-0.3, 1.3, 0.0, -1.0, 1.2])
 _PHOTO_ARM = np.array([-0.5, 1.0, 0.3, -0.8, 0.6])
@@ -132,7 +130,7 @@ _DEFAULT_LOOK = np.array([1.0, 0.0, 0.45])
 
 def arm_pose(side: str, left_pose: np.ndarray) -> np.ndarray:
     """A left-arm pose for ``side`` (mirrored for the right arm)."""
-    out: np.ndarray = left_pose * _MIRROR if side == "right" else left_pose.copy()
+    out: np.ndarray = left_pose * ARM_MIRROR if side == "right" else left_pose.copy()
     return out
 
 
@@ -144,14 +142,12 @@ class HumanView:
         human: the leader human, or None: then the observation's hand points are used.
     """
 
-    _SITES = ("wrist", "thumb_tip", "index_tip", "middle_tip", "pinky_tip")
-
     def __init__(self, world: World, human: object | None) -> None:
         self.world = world
         m = world.model
         self.pelvis = np.asarray(world.data.xpos[m.body("pelvis").id], dtype=float).copy()
         self.live = human is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "human_head") >= 0
-        self._sites = [m.site(f"human_{s}_{k}").id for s in ("left", "right") for k in self._SITES] if self.live else []
+        self._sites = [m.site(name).id for name in HAND_POINT_SITES] if self.live else []
         self._head = m.site("human_head").id if self.live else -1
         self._bottle = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "human_bottle") if self.live else -1
 
