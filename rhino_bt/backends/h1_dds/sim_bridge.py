@@ -46,22 +46,9 @@ from typing import Any
 import numpy as np
 from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 
+from rhino_bt.backends.h1_dds import messages as idl
 from rhino_bt.backends.h1_dds.crc import lowcmd_crc
 from rhino_bt.backends.h1_dds.dds import DdsNode, latest
-from rhino_bt.backends.h1_dds.messages import (
-    N_HAND,
-    TOPIC_HAND_CMD,
-    TOPIC_HAND_STATE,
-    TOPIC_HUMAN,
-    TOPIC_LOWCMD,
-    TOPIC_LOWSTATE,
-    HumanHands_,
-    LowCmd_,
-    LowState_,
-    MotorCmds_,
-    MotorState_,
-    MotorStates_,
-)
 from rhino_bt.backends.mujoco_sim import objects_in
 from rhino_bt.robots import h1
 from rhino_bt.scenario import Script
@@ -70,7 +57,7 @@ from rhino_bt.sim.perception import SCENARIO_OBJECTS
 from rhino_bt.sim.world import World, build_world
 
 STATE_EVERY = 2
-"""Publish a LowState_ every this many physics steps (250 Hz), and after every step that
+"""Publish a idl.LowState_ every this many physics steps (250 Hz), and after every step that
 applied a new command."""
 HAND_EVERY = 5
 """Publish the hand state every this many steps (100 Hz)."""
@@ -148,14 +135,14 @@ class SimBridge:
         self._q_adr = world.robot.qpos_adr[self._arm_joint]
         self._dq_adr = world.robot.dof_adr[self._arm_joint]
         self._hand_q_adr = world.robot.qpos_adr[[names.index(n) for n in h1.INSPIRE_ORDER]]
-        self._cmd_reader = node.reader(TOPIC_LOWCMD, LowCmd_)
+        self._cmd_reader = node.reader(idl.TOPIC_LOWCMD, idl.LowCmd_)
         self._waitset = WaitSet(node.participant)
         self._waitset.attach(ReadCondition(self._cmd_reader, SampleState.Any | ViewState.Any | InstanceState.Any))
-        self._hand_cmd_reader = node.reader(TOPIC_HAND_CMD, MotorCmds_)
-        self._state_writer = node.writer(TOPIC_LOWSTATE, LowState_)
-        self._hand_writer = node.writer(TOPIC_HAND_STATE, MotorStates_)
-        self._human_writer = node.writer(TOPIC_HUMAN, HumanHands_)
-        self._state = LowState_()
+        self._hand_cmd_reader = node.reader(idl.TOPIC_HAND_CMD, idl.MotorCmds_)
+        self._state_writer = node.writer(idl.TOPIC_LOWSTATE, idl.LowState_)
+        self._hand_writer = node.writer(idl.TOPIC_HAND_STATE, idl.MotorStates_)
+        self._human_writer = node.writer(idl.TOPIC_HUMAN, idl.HumanHands_)
+        self._state = idl.LowState_()
         self._state.imu_state.accelerometer = [0.0, 0.0, 9.81]
         self._target = np.zeros((5, len(self._arm_slot)))  # q, dq, tau, kp, kd
         self._echo = 0
@@ -168,7 +155,7 @@ class SimBridge:
     # ------------------------------------------------------------------ commands
 
     def _take_commands(self, now: float) -> bool:
-        """Apply the newest valid LowCmd_ and hand command; True when a LowCmd_ was applied."""
+        """Apply the newest valid idl.LowCmd_ and hand command; True when a idl.LowCmd_ was applied."""
         applied = False
         cmd = latest(self._cmd_reader)
         if cmd is not None:
@@ -185,8 +172,8 @@ class SimBridge:
                     self._start_session(now)
                 self._last_cmd_at = now
         hands = latest(self._hand_cmd_reader)
-        if hands is not None and len(hands.cmds) >= N_HAND:
-            units = np.array([c.q for c in hands.cmds[:N_HAND]])
+        if hands is not None and len(hands.cmds) >= idl.N_HAND:
+            units = np.array([c.q for c in hands.cmds[:idl.N_HAND]])
             self.world.data.ctrl[self._hand_act] = h1.rad_from_inspire(units)
         return applied
 
@@ -207,7 +194,7 @@ class SimBridge:
         tau = data.actuator_force[self._arm_act]
         state = self._state
         for k, slot in enumerate(self._arm_slot):
-            ms: MotorState_ = state.motor_state[slot]
+            ms: idl.MotorState_ = state.motor_state[slot]
             ms.q, ms.dq, ms.tau_est = float(q[k]), float(dq[k]), float(tau[k])
         state.tick = round(data.time * 1000.0) & 0xFFFFFFFF
         state.reserve = self._echo
@@ -215,7 +202,7 @@ class SimBridge:
 
     def _publish_hands(self) -> None:
         units = h1.inspire_from_rad(self.world.data.qpos[self._hand_q_adr])
-        self._hand_writer.write(MotorStates_(states=[MotorState_(q=float(u)) for u in units]))
+        self._hand_writer.write(idl.MotorStates_(states=[idl.MotorState_(q=float(u)) for u in units]))
 
     def _publish_human(self, now: float) -> None:
         if self._human is None or self._session_start is None:
@@ -223,7 +210,7 @@ class SimBridge:
         t = now - self._session_start
         self._human.step(t)
         seen = self._human.observe(camera="head_rgb", objects=self._objects, base_pos=tuple(self._human.base_pos))
-        msg = HumanHands_(stamp=t)
+        msg = idl.HumanHands_(stamp=t)
         if seen is not None:
             msg.valid = 1
             msg.points = [float(v) for v in np.asarray(seen.hand_points, dtype=float).reshape(-1)]
