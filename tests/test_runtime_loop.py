@@ -14,7 +14,7 @@ from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots.h1 import H1
 from rhino_bt.runtime.clock import SimClock, WallClock
 from rhino_bt.runtime.log import read_log
-from rhino_bt.runtime.loop import TickLoop
+from rhino_bt.runtime.loop import TickFrame, TickLoop
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.signals import Observation
 
@@ -100,3 +100,22 @@ def test_refusals_appear_in_the_tick_log_on_their_tick(tmp_path: Path) -> None:
     refused = [(r["tick"], r["refused"]) for r in read_log(log) if r["refused"]]
     assert refused == [(r.tick, r.intention) for r in summary.refusals]
     assert [name for _, name in refused] == ["pointing_cap", "handing_cap"]  # the demo's two refusals
+
+
+def test_observers_see_every_tick_before_its_write_and_until_ends_the_run() -> None:
+    loop, backend = _loop(SimClock(), slow=set())
+    frames: list[TickFrame] = []
+    written_before: list[int] = []
+
+    def watch(frame: TickFrame) -> None:
+        frames.append(frame)
+        written_before.append(backend.reads)  # the tick's read is done, its write not yet
+
+    loop.observers = [watch]
+    summary = loop.run(10.0, until=lambda frame: frame.k == 44)
+    assert summary.ticks == 45  # ticks 0..44, then it stopped: not the 301 of 10 s
+    assert [f.k for f in frames] == list(range(45))
+    assert written_before == list(range(1, 46))
+    assert all(f.tree is loop.tree and f.observation.t == f.t for f in frames)
+    assert frames[30].t == 1.0
+    assert frames[33].reading.candidate == "pointing_can"  # shown from 1.0 s: the candidate 2 ticks on
