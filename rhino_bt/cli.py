@@ -22,7 +22,7 @@ from rhino_bt.dsl import validate_command
 from rhino_bt.errors import RhinoError, ScenarioError
 from rhino_bt.eval.demos import eval_demos_command
 from rhino_bt.eval.experts import eval_experts_command
-from rhino_bt.eval.rig import SimOptions, run_sim
+from rhino_bt.eval.rig import POLICY_KINDS, SimOptions, run_sim
 from rhino_bt.eval.safety import eval_safety_command
 from rhino_bt.eval.support import require_sim, resolve_scenario
 from rhino_bt.render import render_command
@@ -272,7 +272,7 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sim.add_argument("--video", metavar="FILE.mp4", help="write a video: head camera and third person, 30 fps")
     sim.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (needs a display)")
     sim.add_argument(
-        "--policies", choices=("experts", "standin"), default="experts",
+        "--policies", choices=POLICY_KINDS, default="experts",
         help="experts: the scripted experts, grasping through the physics (default); standin: reach "
         "toward the object and back, timed, nothing grasped",
     )

@@ -91,19 +91,23 @@ class BehaviourTree(py_trees.trees.BehaviourTree):
         for handler in self.pre_tick_handlers:
             handler(self)
         visitors = self.visitors
-        for visitor in visitors:
-            visitor.initialise()
-        ticked = [visitor for visitor in visitors if not visitor.full]
-        for node in self.root.tick():
-            for visitor in ticked:
-                node.visit(visitor)
-        full = [visitor for visitor in visitors if visitor.full]
-        if full:
-            for node in self.root.iterate():
-                for visitor in full:
+        if not visitors:  # the 30 Hz case: nothing to show the nodes to
+            for _ in self.root.tick():
+                pass
+        else:
+            for visitor in visitors:
+                visitor.initialise()
+            ticked = [visitor for visitor in visitors if not visitor.full]
+            for node in self.root.tick():
+                for visitor in ticked:
                     node.visit(visitor)
-        for visitor in visitors:
-            visitor.finalise()
+            full = [visitor for visitor in visitors if visitor.full]
+            if full:
+                for node in self.root.iterate():
+                    for visitor in full:
+                        node.visit(visitor)
+            for visitor in visitors:
+                visitor.finalise()
         for handler in self.post_tick_handlers:
             handler(self)
         if post_tick_handler is not None:

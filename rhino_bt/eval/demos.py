@@ -26,7 +26,7 @@ from tqdm import tqdm
 from rhino_bt.dsl import load_script
 from rhino_bt.errors import RhinoError
 from rhino_bt.eval.rig import SimOptions, run_sim
-from rhino_bt.eval.support import require_sim
+from rhino_bt.eval.support import progress_bar, require_sim
 
 
 @dataclass(frozen=True)
@@ -153,13 +153,12 @@ def eval_demos_command(
     require_sim(script.scenario, "eval demos", source=str(script_path), timeline=script.timeline, experts=True)
     total = layouts * people * len(perturbs)
     runs: list[DemoRun] = []
-    with tqdm(total=total, desc=script.scenario.id, unit="run", file=err, dynamic_ncols=True) as bar:
+    with progress_bar(total, script.scenario.id, "run", err) as progress:
         for run in run_grid(str(script_path), range(layouts), range(people), list(perturbs), ood, jobs):
             runs.append(run)
-            bar.set_postfix_str(f"{sum(r.passed for r in runs)} passed", refresh=False)
-            bar.update()
             verdict = "pass" if run.passed else "FAIL: " + brief(run.problems)
-            bar.write(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}", file=out)
+            tqdm.write(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}", file=out)
+            progress(len(runs), total, f"{sum(r.passed for r in runs)} passed")
     runs.sort(key=lambda r: (r.perturb, r.layout, r.person))
     passed = sum(r.passed for r in runs)
     print(f"{script.scenario.id}{' (O.O.D.)' if ood else ''}: {passed} of {total} runs pass --check", file=out)

@@ -16,11 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, TextIO
 
-from tqdm import tqdm
-
 from rhino_bt.errors import RhinoError, did_you_mean
 from rhino_bt.eval.episode import run_episode
-from rhino_bt.eval.support import require_sim, resolve_scenario
+from rhino_bt.eval.support import progress_bar, require_sim, resolve_scenario
 from rhino_bt.scenario import Scenario, SkillKind
 
 
@@ -186,12 +184,7 @@ def eval_experts_command(
     require_sim(scenario, "eval experts", episodes=skills or known)
     fn: EpisodeFn = episode if episode is not None else run_episode
     total = len(skills or known) * layouts * people
-    with tqdm(total=total, desc=scenario.id, unit="episode", file=err, dynamic_ncols=True) as bar:
-
-        def progress(done: int, _total: int, label: str) -> None:
-            bar.set_postfix_str(label, refresh=False)
-            bar.update(done - bar.n)
-
+    with progress_bar(total, scenario.id, "episode", err) as progress:
         rows = evaluate(
             scenario,
             fn,

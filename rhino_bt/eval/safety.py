@@ -63,12 +63,11 @@ from typing import Any, TextIO
 import cv2
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
 from rhino_bt.eval.episode import human_part, prepare_start, run_skill, start_skill
 from rhino_bt.eval.experts import manipulation_skills
 from rhino_bt.eval.rig import SimRig, build_rig
-from rhino_bt.eval.support import require_sim, resolve_scenario
+from rhino_bt.eval.support import progress_bar, require_sim, resolve_scenario
 from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.runtime.loop import TickFrame
 from rhino_bt.scenario import HandNearEvent, Scenario, TimelineEvent
@@ -690,12 +689,7 @@ def eval_safety_command(
             lines.write(json.dumps({"baseline": baseline.as_dict(), "intrusion": run.as_dict()}) + "\n")
             lines.flush()
 
-        with tqdm(total=episodes, desc=scenario.id, unit="pair", file=err, dynamic_ncols=True) as bar:
-
-            def progress(done: int, _total: int, label: str) -> None:
-                bar.set_postfix_str(label, refresh=False)
-                bar.update(done - bar.n)
-
+        with progress_bar(episodes, scenario.id, "pair", err) as progress:
             pairs = evaluate_safety(scenario, episodes, seed=seed, progress=progress, on_pair=save, perturb=perturb)
     rows = summary_rows(pairs)
     title = f"{scenario.id}: {episodes} episodes, threshold {scenario.safety.threshold_m} m (latencies in ticks)"

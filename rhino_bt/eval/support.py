@@ -26,8 +26,12 @@ What each command needs:
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import TextIO
+
+from tqdm import tqdm
 
 import rhino_bt.policies.experts  # noqa: F401  (importing it registers the experts' skills)
 from rhino_bt.dsl import load_scenario
@@ -186,3 +190,20 @@ def resolve_scenario(name: str | Path) -> Scenario:
             "or give a scenario file, e.g. --scenario scenarios/dining.yaml"
         )
     return load_scenario(path)
+
+
+@contextmanager
+def progress_bar(total: int, desc: str, unit: str, out: TextIO) -> Iterator[Callable[[int, int, str], None]]:
+    """A tqdm bar on ``out`` for a long evaluation, as the callback its loop reports to.
+
+    Yields:
+        ``progress(done, total, label)``: moves the bar to ``done`` and shows ``label`` (the
+        skill now running, how many passed).
+    """
+    with tqdm(total=total, desc=desc, unit=unit, file=out, dynamic_ncols=True) as bar:
+
+        def progress(done: int, _total: int, label: str) -> None:
+            bar.set_postfix_str(label, refresh=False)
+            bar.update(done - bar.n)
+
+        yield progress

@@ -48,8 +48,6 @@ class IntentionSelector(Selector):
         namespace: str,
     ) -> None:
         super().__init__(label, children=[*branches.values(), idle])
-        self.branches = dict(branches)
-        self.idle = idle
         self.bb = blackboard.Ports(label, namespace, read=(blackboard.PLANNER,))
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:

@@ -162,6 +162,7 @@ class TickLoop:
         last: Command | None = None
         overrun_hold: np.ndarray | None = None
         previous_t = 0.0
+        watched = bool(self.observers) or until is not None
         for k in range(ticks):
             deadline = anchor + (k - anchor_tick) * period
             self.clock.wait_until(deadline)
@@ -190,9 +191,10 @@ class TickLoop:
             written = command_filter.apply(command, observation.robot.q, t)
             if command_filter.action is FilterAction.REJECTED:
                 self._fault(k, t, f"command from {command.source or '?'} not finite: rejected, holding")
-            frame = TickFrame(k, t, observation, reading, written, self.tree)
-            for observer in self.observers:
-                observer(frame)
+            if watched:  # a frame only when something looks at it: this is inside the tick's timing
+                frame = TickFrame(k, t, observation, reading, written, self.tree)
+                for observer in self.observers:
+                    observer(frame)
             self.backend.write(written)
             work_ms = (time.perf_counter() - work_start) * 1000.0
             tick_ms.append(work_ms)
@@ -214,7 +216,7 @@ class TickLoop:
                     self.log.write(record)
                 if self.on_tick is not None:
                     self.on_tick(record)
-            if until is not None and until(frame):
+            if until is not None and until(frame):  # watched: the frame exists
                 ticks = k + 1
                 break
         planner = self.tree.planner
