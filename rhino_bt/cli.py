@@ -10,22 +10,30 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+import tempfile
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from rhino_bt import dsl
 from rhino_bt.backends.h1_dds import require_cyclonedds
 from rhino_bt.bench import bench_command, bench_dds_command, bench_sim_command
+from rhino_bt.datasets.format import SPLITS, TRAIN_PEOPLE_BELOW
 from rhino_bt.datasets.lerobot import export_lerobot
 from rhino_bt.dsl import validate_command
 from rhino_bt.errors import RhinoError, ScenarioError
 from rhino_bt.eval.demos import eval_demos_command
 from rhino_bt.eval.experts import eval_experts_command
+from rhino_bt.eval.intention import eval_intention_command, span
 from rhino_bt.eval.rig import POLICY_KINDS, SimOptions, run_sim
 from rhino_bt.eval.safety import eval_safety_command
 from rhino_bt.eval.support import progress_bar, require_sim, resolve_scenario
+from rhino_bt.intent.model.configuration import TrainingConfig
+from rhino_bt.intent.source import INTENTION_SOURCES, default_intention
+from rhino_bt.learn.intention import train_intention
 from rhino_bt.record.check import check_command, info_lines, plot_episode
 from rhino_bt.record.intention import record_intention_command
 from rhino_bt.record.motions import record_motions_command
@@ -50,7 +58,11 @@ examples:
       play another timeline against the scenario and keep the JSON-lines tick log
   rhino-bt tick --sim
       the dining demo in the MuJoCo simulation (H1 upper body, scripted leader human, the
-      scripted expert skills), headless, as fast as the machine goes; prints the summary
+      learned intention model reading the perceived person, the scripted expert skills),
+      headless, as fast as the machine goes; prints the summary
+  rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --intention oracle --check
+      the same with the script's ground-truth intentions in place of the learned intention
+      model (the default of --sim when the scenario names one: intention_model:)
   rhino-bt tick scenarios/scripts/dining_demo.yaml --sim --policies standin --check
       the same with the reach stand-ins: each skill reaches toward its object and back on
       the clock, nothing is grasped
@@ -113,6 +125,16 @@ examples:
   rhino-bt eval demos --scenario office --perturb 1-5 --jobs 2
       the office demo's --check for layouts 0..2 x people 0..2 x perturbation seeds 1..5
       (45 whole runs, two at a time): each verdict, the pass rate, runs/eval_demos_office_demo.json
+  rhino-bt eval demos --scenario dining --people 50-52 --perturb 0 --intention learned --jobs 2
+      the dining demo with the learned intention model on layouts 0..2 and held-out people
+      50..52 (--intention oracle: the script's intentions, for comparison)
+  rhino-bt eval intention --scenario dining --people 50-59 --jobs 2
+      the intention models (the scenario's, its ablation without the human details, the
+      one-frame baseline) on ten held-out simulated people, recorded now (2 minutes each):
+      mAP, AP per class and per person, the per-tick cost; runs/eval_intention_dining.json
+      and the confusion matrix runs/eval_intention_dining_confusion.png
+  rhino-bt eval intention --scenario office --data data/office_intention --split validation
+      the same on a recording's validation split (people 45..49, layouts 900..999)
   rhino-bt eval safety --scenario dining --episodes 200 --plot latency.png
       200 episodes (skills in turn, seeded layouts and people), each run without and with a
       human hand crossing the moving arm's path: per skill the ticks from the threshold
@@ -247,6 +269,74 @@ def _add_dataset(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     p.set_defaults(handler=_cmd_dataset)
 
 
+_TRAIN_EPILOG = """\
+examples:
+  rhino-bt train intention --data data/dining_intention --out models/checkpoints/dining/intention.safetensors
+      the paper's intention transformer on a recording (its train split; its validation split
+      scored after every epoch); the best epoch's model is written to --out, the training
+      curve beside it (intention.curve.png); run the same command again to go on after a stop
+  rhino-bt train intention --data data/dining_intention --out runs/no_details.safetensors --variant no_details
+      the paper's ablation without the human details (--variant last_frame: a one-frame MLP)
+  rhino-bt train intention --data d --out m.safetensors --max-minutes 110
+      a piece of at most about 110 minutes; the same command goes on from the last epoch
+  torchrun --nproc-per-node 4 -m rhino_bt.cli train intention --data d --out m.safetensors --device cuda
+      the same training on 4 GPUs (each process its share of every batch)
+the progress bar goes to stderr; docs/intention.md has the data, the model and the results.
+"""
+
+
+def _add_train(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "train",
+        help="train a learned part from a recorded dataset (intention: the intention transformer)",
+        description="Train a learned part of RHINO from a dataset that rhino-bt record made. Every epoch ends "
+        "with a validation score, a resume file and the training curve; the same command again goes on from "
+        "the last whole epoch.",
+        epilog=_TRAIN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("what", choices=("intention",), help="intention = the intention transformer")
+    p.add_argument("--data", type=Path, required=True, metavar="DIR", help="the recorded dataset")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE", help="the model file (.safetensors)")
+    p.add_argument(
+        "--variant", choices=("full", "no_details", "last_frame"), default="full",
+        help="full = the paper's model; no_details = without the human details (the paper's ablation); "
+        "last_frame = the current frame alone through an MLP (a baseline) (default: full)",
+    )
+    p.add_argument("--epochs", type=int, default=None, metavar="N", help="epochs (default: 6)")
+    p.add_argument("--batch-size", type=int, default=None, metavar="N", help="windows per step (default: 256)")
+    p.add_argument("--lr", type=float, default=None, help="peak learning rate (default: 1e-3)")
+    p.add_argument(
+        "--stride", type=int, default=None, metavar="K",
+        help="one training window every K frames per epoch, from a random offset (default: 4)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="initialisation, shuffles and dropout (default: 0)")
+    p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where to train (default: cpu)")
+    p.add_argument("--threads", type=int, default=None, metavar="N", help="CPU threads (default: torch's choice)")
+    p.add_argument(
+        "--max-minutes", type=float, default=None, metavar="M",
+        help="stop after the epoch that passes M minutes (run long trainings in pieces)",
+    )
+    p.set_defaults(handler=_cmd_train)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    changes = {k: getattr(args, k) for k in ("epochs", "batch_size", "lr", "stride") if getattr(args, k) is not None}
+    for key, value in changes.items():
+        if value <= 0:
+            print(f"rhino-bt train: --{key.replace('_', '-')} must be positive, got {value}", file=sys.stderr)
+            return 2
+    training = replace(TrainingConfig(seed=args.seed), **changes)
+    history = train_intention(args.data, args.out, variant=args.variant, training=training, device=args.device,
+                              threads=args.threads, max_minutes=args.max_minutes)
+    scored = [h for h in history if "val_map" in h]
+    if scored:
+        best = max(scored, key=lambda h: h["val_map"])
+        print(f"{args.out}: best validation mAP {best['val_map']:.4f} (epoch {int(best['epoch'])} of "
+              f"{len(history)})")
+    return 0
+
+
 def _cmd_record(args: argparse.Namespace) -> int:
     if args.episodes < 1 or args.jobs < 1 or args.minutes < 1:
         print("rhino-bt record: --episodes, --minutes and --jobs must be at least 1", file=sys.stderr)
@@ -325,10 +415,20 @@ def _seeds(text: str) -> list[int]:
     return seeds
 
 
+def _people(text: str) -> list[int]:
+    """``N`` (seeds 0..N-1), ``A-B`` or ``A,B,C``: simulated people's seeds."""
+    if text.strip().isdigit():
+        count = int(text)
+        if count < 1:
+            raise argparse.ArgumentTypeError("at least one person")
+        return list(range(count))
+    return _seeds(text)
+
+
 def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "eval",
-        help="evaluate the scripted experts or the safety guard in simulation",
+        help="evaluate the experts, the safety guard, the demos or the intention models in simulation",
         description="Evaluate the scripted experts (the paper's manipulation table) or the safety guard "
         "(a hand crossing a moving arm) in the simulation.",
         epilog=_EVAL_EPILOG,
@@ -336,9 +436,10 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "what",
-        choices=("experts", "safety", "demos"),
+        choices=("experts", "safety", "demos", "intention"),
         help="what to evaluate: experts = the manipulation experts; safety = the guard against hand intrusions; "
-        "demos = a demo script's --check over layouts, people and perturbation seeds",
+        "demos = a demo script's --check over layouts, people and perturbation seeds; intention = the learned "
+        "intention models (mAP, per-class AP, confusion matrix, per-tick cost)",
     )
     p.add_argument(
         "--scenario", metavar="NAME|FILE",
@@ -351,8 +452,27 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="table layouts, seeds 0..N-1 (default: 40 per skill for experts, 3 for demos)",
     )
     p.add_argument(
-        "--people", type=int, metavar="N",
-        help="simulated people per layout, seeds 0..N-1 (default: 1 for experts, 3 for demos)",
+        "--people", type=_people, metavar="N|A-B|A,B",
+        help="simulated people: N = seeds 0..N-1 (experts: per layout; default 1), or for demos and intention "
+        "a range A-B or a list A,B,C (demos default: 0-2; intention: e.g. 50-59, people never used in training)",
+    )
+    p.add_argument(
+        "--intention", choices=INTENTION_SOURCES, default=None,
+        help="demos: where intentions come from (default: learned when the scenario names an intention model, "
+        "else oracle)",
+    )
+    p.add_argument(
+        "--model", type=Path, action="append", metavar="FILE",
+        help="intention: a model to score (repeat for several; default: the scenario's intention_model and the "
+        "ablation and baseline files beside it)",
+    )
+    p.add_argument("--data", type=Path, metavar="DIR", help="intention: score a recording instead of --people")
+    p.add_argument(
+        "--split", choices=("train", "validation", "test"), default="validation",
+        help="intention --data: which split (default: validation)",
+    )
+    p.add_argument(
+        "--minutes", type=int, default=2, metavar="M", help="intention --people: minutes per person (default: 2)"
     )
     p.add_argument("--ood", action="store_true", help="the out-of-distribution scenes")
     p.add_argument(
@@ -440,11 +560,13 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--seconds", type=float, metavar="S", help="how long to run (default: the script's duration_s)")
     p.add_argument("--realtime", action="store_true", help="follow the wall clock (default: as fast as possible)")
     p.add_argument("--log", metavar="FILE.jsonl", help="write the JSON-lines tick log here")
-    sim = p.add_argument_group("simulation (--sim)")
-    sim.add_argument(
-        "--intention", choices=("oracle",), default="oracle",
-        help="where intentions come from: oracle = the script's ground truth through the debouncer",
+    p.add_argument(
+        "--intention", choices=INTENTION_SOURCES, default=None,
+        help="where intentions come from (--sim, --robot h1): learned = the scenario's intention model "
+        "(intention_model:) on the perceived person; oracle = the script's ground truth; both go through the "
+        "same debouncer and rules (default: learned when the scenario names a model, else oracle; --dry: oracle)",
     )
+    sim = p.add_argument_group("simulation (--sim)")
     sim.add_argument("--layout", type=int, default=0, metavar="N", help="seed of the table layout (default: 0)")
     sim.add_argument("--person", type=int, metavar="N", help="seed of the simulated person (default: the script's)")
     sim.add_argument("--ood", action="store_true", help="the out-of-distribution scene (colours, clothing, clutter)")
@@ -518,7 +640,8 @@ def _add_sim_bridge(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description=(
             "Run the MuJoCo world in real time behind the H1's DDS topics: rt/lowcmd and rt/lowstate "
             "(arm motors 12-19, PD at 500 Hz), rt/inspire/cmd and rt/inspire/state, and the project's "
-            "rt/rhino/human_hands with the simulated human's hand points."
+            "rt/rhino/human_hands and rt/rhino/human_features with the simulated person as the robot's perception "
+            "would report them (hand points; arms, fingers and nearest objects, for --intention learned)."
         ),
         epilog=_BRIDGE_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -586,6 +709,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sim_bridge(sub)
     _add_record(sub)
     _add_dataset(sub)
+    _add_train(sub)
     return parser
 
 
@@ -627,8 +751,14 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             args.scenario, episodes=args.episodes, json_path=args.json, plot_path=args.plot, perturb=perturbs[0]
         )
 
+    if args.what == "intention":
+        return _cmd_eval_intention(args)
     layouts = 40 if args.layouts is None else args.layouts
-    people = 1 if args.people is None else args.people
+    people_seeds = [0] if args.people is None else args.people
+    if people_seeds != list(range(len(people_seeds))):
+        print("rhino-bt eval experts: --people N (seeds 0..N-1)", file=sys.stderr)
+        return 2
+    people = len(people_seeds)
     if layouts < 1 or people < 1:
         print("rhino-bt eval: --layouts and --people must be at least 1", file=sys.stderr)
         return 2
@@ -656,8 +786,8 @@ def _cmd_eval_demos(args: argparse.Namespace) -> int:
         print("rhino-bt eval demos: --script FILE or --scenario NAME is needed", file=sys.stderr)
         return 2
     layouts = 3 if args.layouts is None else args.layouts
-    people = 3 if args.people is None else args.people
-    if layouts < 1 or people < 1 or args.jobs < 1:
+    people = [0, 1, 2] if args.people is None else args.people
+    if layouts < 1 or args.jobs < 1:
         print("rhino-bt eval demos: --layouts, --people and --jobs must be at least 1", file=sys.stderr)
         return 2
     return eval_demos_command(
@@ -669,7 +799,38 @@ def _cmd_eval_demos(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         json_path=args.json,
         exact_perception=args.exact_perception,
+        intention=args.intention,
     )
+
+
+def _cmd_eval_intention(args: argparse.Namespace) -> int:
+    if not args.scenario:
+        print("rhino-bt eval intention: --scenario NAME is needed", file=sys.stderr)
+        return 2
+    if args.minutes < 1 or args.jobs < 1:
+        print("rhino-bt eval intention: --minutes and --jobs must be at least 1", file=sys.stderr)
+        return 2
+    if (args.people is None) == (args.data is None):
+        print("rhino-bt eval intention: give --people LIST (simulated people, recorded now) or --data DIR",
+              file=sys.stderr)
+        return 2
+    json_path = Path(args.json) if args.json else None
+    if args.data is not None:
+        eval_intention_command(args.scenario, data=args.data, splits=(args.split,), models=args.model,
+                               json_path=json_path, what=f"{args.data} ({args.split} split)")
+        return 0
+    held_out = args.people[0] >= TRAIN_PEOPLE_BELOW
+    if any((p >= TRAIN_PEOPLE_BELOW) != held_out for p in args.people):
+        print(f"rhino-bt eval intention --people: all at or above {TRAIN_PEOPLE_BELOW} (held out) or all below, "
+              "not both", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory(prefix="rhino_eval_intention_") as tmp:
+        with contextlib.redirect_stdout(sys.stderr):  # the recording's own summary is progress here
+            record_intention_command(args.scenario, people=args.people, minutes=args.minutes, seed=0, out=Path(tmp),
+                                     jobs=args.jobs, evaluation=held_out)
+        eval_intention_command(args.scenario, data=Path(tmp), splits=SPLITS, models=args.model, json_path=json_path,
+                               what=f"people {span(args.people)} ({args.minutes} min each, recorded now)")
+    return 0
 
 
 def _cmd_tick(args: argparse.Namespace) -> int:
@@ -690,6 +851,10 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         print("rhino-bt tick: --video, --viewer, --layout, --person, --ood and --perturb go with --sim",
               file=sys.stderr)
         return 2
+    if args.intention == "learned" and not (args.sim or args.robot):
+        print("rhino-bt tick: --intention learned needs a perceived person: --sim or --robot h1 (--dry's "
+              "stand-in person has no features)", file=sys.stderr)
+        return 2
     target = args.target or str(DEMO_SCRIPT)
     loaded = dsl.load(target)
     if args.script:
@@ -702,14 +867,15 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         options = SimOptions(
             layout=args.layout, person=args.person, ood=args.ood, video=args.video,
             realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies,
-            perturb=args.perturb, exact_perception=args.exact_perception,
+            perturb=args.perturb, exact_perception=args.exact_perception, intention=args.intention,
         )
         summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
         if args.video and not args.quiet:
             print(f"video: {args.video}")
     elif args.robot:
         try:
-            summary = run_h1(script, domain=args.domain, iface=args.iface, seconds=args.seconds, log_path=args.log)
+            summary = run_h1(script, domain=args.domain, iface=args.iface, seconds=args.seconds, log_path=args.log,
+                             intention=args.intention)
         except KeyboardInterrupt:
             print("rhino-bt tick: stopped by Ctrl-C: the arms were held, then released to damping", file=sys.stderr)
             return 130
@@ -717,6 +883,11 @@ def _cmd_tick(args: argparse.Namespace) -> int:
         summary = run_dry(script, seconds=args.seconds, log_path=args.log, realtime=args.realtime)
     if not args.quiet:
         print(summary.format())
+        if args.sim or args.robot:
+            kind = args.intention or default_intention(script.scenario)
+            model = script.scenario.intention_model
+            where = f" ({script.scenario.resolve(model.checkpoint)})" if kind == "learned" and model else ""
+            print(f"  intention: {kind}{where}")
     if args.json:
         Path(args.json).write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
     if args.check:

@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 from types import MappingProxyType
 
 from rhino_bt.errors import Mark
@@ -128,6 +129,22 @@ class PolicySpec:
     type: str = "scripted"
     checkpoint: str | None = None
     params: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
+    mark: Mark = field(default=Mark("<default>"), compare=False)
+
+
+@dataclass(frozen=True)
+class IntentionModelSpec:
+    """The learned intention model a scenario names (``intention_model:``), for ``--intention
+    learned``.
+
+    Args:
+        checkpoint: the model file, relative to the scenario file's folder.
+        type: the model's family (``transformer``: the paper's intention transformer).
+        mark: where the checkpoint is named (for errors about the file).
+    """
+
+    checkpoint: str
+    type: str = "transformer"
     mark: Mark = field(default=Mark("<default>"), compare=False)
 
 
@@ -283,6 +300,7 @@ class Scenario:
         safety: safety supervisor parameters.
         skills: every skill by name, in declaration order, ``idle`` included.
         intentions: every intention by name, in declaration order, ``idle`` included.
+        intention_model: the learned intention model it names, or None.
         source: the file the scenario was read from.
         mark: where the scenario starts.
     """
@@ -299,6 +317,7 @@ class Scenario:
     safety: SafetyParams = field(default_factory=SafetyParams)
     skills: Mapping[str, Skill] = field(default_factory=lambda: MappingProxyType({}))
     intentions: Mapping[str, Intention] = field(default_factory=lambda: MappingProxyType({}))
+    intention_model: IntentionModelSpec | None = None
     source: str = "<memory>"
     mark: Mark = field(default=Mark("<memory>"), compare=False)
 
@@ -321,6 +340,11 @@ class Scenario:
     def period_s(self) -> float:
         """Seconds between ticks."""
         return 1.0 / self.rate_hz
+
+    def resolve(self, path: str) -> Path:
+        """A path the scenario names (a checkpoint), relative to its file's folder."""
+        out = Path(path).expanduser()
+        return out if out.is_absolute() else Path(self.source).parent / out
 
 
 # --------------------------------------------------------------------------- scripts

@@ -198,6 +198,10 @@ skills:
     start: [empty, empty]
     policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
+# The intention transformer that --intention learned (the default of --sim) reads: trained by
+# rhino-bt train intention on recordings of this scenario's simulated people (docs/intention.md).
+intention_model: {checkpoint: ../models/checkpoints/dining/intention.safetensors}
+
 intentions:
   idle: {skill: idle}
   cheers: {skill: cheers}                   # the resolver inserts pick_can when the can is missing

@@ -155,6 +155,10 @@ skills:
     start: [empty, empty]
     policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
 
+# The intention transformer that --intention learned (the default of --sim) reads: trained by
+# rhino-bt train intention on recordings of this scenario's simulated people (docs/intention.md).
+intention_model: {checkpoint: ../models/checkpoints/office/intention.safetensors}
+
 intentions:
   idle: {skill: idle}
   pointing_book: {skill: pick_book}

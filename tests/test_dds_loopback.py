@@ -1,5 +1,8 @@
 """The H1 backend against the simulator bridge over DDS, on loopback only.
 
+The runs take their intentions from the script (``--intention oracle``): these tests are about
+the DDS path, and tests/test_dds_learned_intention_dining_demo.py runs the learned model over it.
+
 Every test runs its processes in a private network namespace (``unshare -rn``, loopback up)
 when the machine allows it, else on the plain loopback; the Cyclone config pins the interface
 to ``lo`` with multicast off and 127.0.0.1 as the only peer, and the domains are not 0, so no
@@ -82,7 +85,7 @@ def test_short_script_passes_check_through_bridge_and_backend(tmp_path: Path, sh
     result = isolated(
         start_bridge(11, tmp_path / "bridge.log", f"--script {short_script}")
         + f"""
-    {CLI} tick {short_script} --robot h1 --iface lo --domain 11 --check --json {out}
+    {CLI} tick {short_script} --robot h1 --iface lo --domain 11 --intention oracle --check --json {out}
     STATUS=$?
     """
         + stop_bridge()
@@ -106,7 +109,7 @@ def test_bridge_stopping_mid_run_makes_the_backend_hold_and_stop(tmp_path: Path,
         # The bridge serves 8 s, the script lasts 10 s: the bridge goes away mid-run.
         start_bridge(12, tmp_path / "bridge.log", "--seconds 8")
         + f"""
-    {CLI} tick {short_script} --robot h1 --iface lo --domain 12 --log {tmp_path}/ticks.jsonl
+    {CLI} tick {short_script} --robot h1 --iface lo --domain 12 --intention oracle --log {tmp_path}/ticks.jsonl
     STATUS=$?
     wait $BRIDGE
     exit $STATUS
@@ -128,7 +131,7 @@ def test_ctrl_c_holds_releases_and_exits_130(tmp_path: Path, short_script: Path)
         "set -m\n"  # job control: a background job keeps SIGINT, as in a terminal
         + start_bridge(18, tmp_path / "bridge.log")
         + f"""
-    {CLI} tick {short_script} --robot h1 --iface lo --domain 18 --log {ticks} &
+    {CLI} tick {short_script} --robot h1 --iface lo --domain 18 --intention oracle --log {ticks} &
     TICK=$!
     for i in $(seq 300); do [ -s {ticks} ] && [ $(wc -l < {ticks}) -gt 30 ] && break; sleep 0.1; done
     kill -INT $TICK
@@ -146,7 +149,10 @@ def test_ctrl_c_holds_releases_and_exits_130(tmp_path: Path, short_script: Path)
 
 
 def test_backend_refuses_to_start_without_a_robot(tmp_path: Path) -> None:
-    result = isolated(f"{CLI} tick scenarios/dining.yaml --robot h1 --iface lo --domain 13 --seconds 5\n", timeout=60)
+    result = isolated(
+        f"{CLI} tick scenarios/dining.yaml --robot h1 --iface lo --domain 13 --intention oracle --seconds 5\n",
+        timeout=60,
+    )
     assert result.returncode == 3, result.stdout + result.stderr
     assert "no LowState on rt/lowstate within" in result.stderr
     assert "Nothing was sent" in result.stderr
@@ -269,7 +275,7 @@ def test_dining_demo_passes_check_through_dds(tmp_path: Path) -> None:
     demo = ROOT / "scenarios" / "scripts" / "dining_demo.yaml"
     result = isolated(
         start_bridge(16, tmp_path / "bridge.log", f"--script {demo}")
-        + f"{CLI} tick {demo} --robot h1 --iface lo --domain 16 --check\nSTATUS=$?\n"
+        + f"{CLI} tick {demo} --robot h1 --iface lo --domain 16 --intention oracle --check\nSTATUS=$?\n"
         + stop_bridge()
         + "exit $STATUS\n",
         timeout=400,

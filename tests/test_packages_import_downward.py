@@ -36,20 +36,23 @@ PACKAGE = ROOT / "rhino_bt"
 STACK: list[tuple[str, ...]] = [
     # Top to bottom as the data flows (docs/design.md): a package (a folder, or a module directly
     # under rhino_bt/) may import its own modules and the packages on any line below its own;
-    # never one above, nor another on its own line. learn/ (training, still empty) sits at the
-    # top beside bench: it will train what policies/ and intent/ load, and nothing below it may
-    # import it. record/ writes datasets from runs through eval/; datasets/ is the format alone.
+    # never one above, nor another on its own line. learn/ (training) sits at the top beside
+    # bench: it trains what policies/ and intent/ load, and nothing below it may import it.
+    # record/ writes datasets from runs through eval/; datasets/ is the format alone. intent/
+    # (intention sources, the learned intention model) sits beside policies/: both turn what the
+    # robot perceives into what the tree uses, and both may read the simulation's perception
+    # vocabulary; checkpoint is the safetensors file every learned part is stored in.
     ("cli",),
     ("bench", "render", "learn", "record"),
     ("baseline", "eval"),
     ("runtime",),
     ("compile",),
     ("nodes",),
-    ("policies",),
+    ("policies", "intent"),
     ("backends",),
     ("sim",),
     ("dsl",),
-    ("robots", "intent", "occupancy", "datasets"),
+    ("robots", "occupancy", "datasets", "checkpoint"),
     ("scenario",),
     ("signals", "worlds", "errors"),
 ]

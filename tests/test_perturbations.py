@@ -124,7 +124,8 @@ def test_eval_demos_checks_each_run_and_saves_the_verdicts(tmp_path: Path) -> No
     out = io.StringIO()
     target = tmp_path / "grid.json"
     status = eval_demos_command(
-        script, layouts=1, people=1, perturbs=[0, 1], json_path=target, out=out, err=io.StringIO()
+        script, layouts=1, people=[0], perturbs=[0, 1], json_path=target, out=out, err=io.StringIO(),
+        intention="oracle",  # the grid's mechanics, on the script's intentions
     )
     assert status == 0
     payload = json.loads(target.read_text(encoding="utf-8"))

@@ -47,7 +47,7 @@ def sim_run(tmp_path: Path, events: str) -> tuple[RunSummary, list[dict[str, Any
         MujocoSimBackend, "read", recording_read
     ):
         # the reach stand-in: its progress is the clock's, so the pause shifts its end exactly
-        summary = run_sim(script, log_path=log_path, options=SimOptions(policies="standin"))
+        summary = run_sim(script, log_path=log_path, options=SimOptions(policies="standin", intention="oracle"))
     return summary, read_log(log_path), np.array(ctrl), np.array(measured)
 
 

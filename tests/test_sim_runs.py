@@ -16,9 +16,10 @@ SCRIPTS = ROOT / "scenarios" / "scripts"
 
 @pytest.mark.parametrize("demo", ["dining_demo.yaml", "office_demo.yaml"])
 def test_sim_demo_runs_end_to_end_and_its_skills_match_expect(demo: str) -> None:
-    # the default of --sim: the scripted experts, every skill done through the physics
+    # the scripted experts, every skill done through the physics, on the script's intentions (the
+    # learned intention model is --sim's default; its demos: tests/test_learned_intention_plays_the_demos.py)
     script = load_script(SCRIPTS / demo)
-    summary = run_sim(script)
+    summary = run_sim(script, options=SimOptions(intention="oracle"))
     assert script.expect is not None and script.expect.skills is not None
     assert summary.skills_started == list(script.expect.skills)
     assert summary.check(script.expect) == []  # results, final state and refusals too
@@ -27,7 +28,7 @@ def test_sim_demo_runs_end_to_end_and_its_skills_match_expect(demo: str) -> None
 
 def test_sim_demo_passes_with_the_reach_stand_ins() -> None:
     script = load_script(SCRIPTS / "dining_demo.yaml")
-    summary = run_sim(script, options=SimOptions(policies="standin"))
+    summary = run_sim(script, options=SimOptions(policies="standin", intention="oracle"))
     assert script.expect is not None
     assert summary.check(script.expect) == []  # the same skills on the clock, nothing grasped
 
@@ -77,7 +78,7 @@ def test_viewer_without_a_display_is_a_clear_error(
 
 def test_sim_with_experts_runs_the_tree_on_the_scripted_experts() -> None:
     script = load_script(SCRIPTS / "dining_demo.yaml")
-    summary = run_sim(script, seconds=39.0, options=SimOptions(policies="experts"))
+    summary = run_sim(script, seconds=39.0, options=SimOptions(policies="experts", intention="oracle"))
     # pick_can (an expert) is interrupted by waving and undone by place_can (an expert); then the
     # plate goes round: picked from the table, handed to the human (its `take`), handed back
     assert summary.skills_started[:6] == [
@@ -101,7 +102,7 @@ def _demo_check(demo: str, layout: int, person: int, perturb: int = 0) -> int:
     return main(
         [
             "tick", str(SCRIPTS / demo), "--sim", "--layout", str(layout), "--person", str(person),
-            "--perturb", str(perturb), "--check", "--quiet",
+            "--perturb", str(perturb), "--intention", "oracle", "--check", "--quiet",
         ]
     )
 
@@ -141,7 +142,7 @@ def test_demo_passes_its_check_for_3_layouts_and_3_people(demo: str, layout: int
 def test_the_tick_log_says_each_experts_phase_and_progress(tmp_path: Path) -> None:
     log_path = tmp_path / "run.jsonl"
     script = load_script(SCRIPTS / "dining_demo.yaml")
-    run_sim(script, seconds=5.0, log_path=log_path, options=SimOptions(policies="experts"))
+    run_sim(script, seconds=5.0, log_path=log_path, options=SimOptions(policies="experts", intention="oracle"))
     from rhino_bt.runtime.log import read_log
 
     records = read_log(log_path)

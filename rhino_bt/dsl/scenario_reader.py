@@ -30,6 +30,7 @@ from rhino_bt.scenario import (
     Arm,
     Intention,
     IntentionCase,
+    IntentionModelSpec,
     OnInterrupt,
     PlannerParams,
     PolicySpec,
@@ -44,13 +45,15 @@ from rhino_bt.worlds import WORLD_NAMES
 
 SCENARIO_KEYS = (
     "scenario", "title", "robot", "world", "rate_hz", "hands", "state", "initial",
-    "planner", "safety", "skills", "intentions",
+    "planner", "safety", "skills", "intentions", "intention_model",
 )  # fmt: skip
 SKILL_KEYS = (
     "kind", "arm", "start", "end", "requires", "effects", "reverse", "on_interrupt",
     "resolvable", "timeout_s", "success", "nominal_s", "policy",
 )  # fmt: skip
 CASE_KEYS = ("when", "skill", "cancel")
+INTENTION_MODEL_KEYS = ("type", "checkpoint")
+INTENTION_MODEL_TYPES = ("transformer",)
 POLICY_TYPES = ("act", "diffusion", "scripted", "replay", "idle", "timed")
 KINDS = tuple(k.value for k in SkillKind)
 ARMS = tuple(a.value for a in Arm)
@@ -280,6 +283,7 @@ def read_scenario(r: Reader, root: Node) -> Scenario | None:
         intentions = _read_intentions(r, top["intentions"].value, domains, skill_names)
     if IDLE not in intentions:
         intentions[IDLE] = idle_intention()
+    intention_model = _read_intention_model(r, top["intention_model"].value) if "intention_model" in top else None
 
     scenario = Scenario(
         id=scenario_id,
@@ -294,6 +298,7 @@ def read_scenario(r: Reader, root: Node) -> Scenario | None:
         safety=safety,
         skills=MappingProxyType({n: rs.skill for n, rs in read_skills.items()}),
         intentions=MappingProxyType(intentions),
+        intention_model=intention_model,
         source=r.file,
         mark=r.mark(root),
     )
@@ -680,6 +685,27 @@ def _read_policy(r: Reader, node: Node, what: str) -> tuple[PolicySpec, Mark | N
         {k: plain_value(e.value) for k, e in entries.items() if k not in ("type", "checkpoint")}
     )
     return PolicySpec(type=policy_type, checkpoint=checkpoint, params=params, mark=mark), (checkpoint_mark)
+
+
+def _read_intention_model(r: Reader, node: Node) -> IntentionModelSpec | None:
+    """``intention_model: {checkpoint: PATH}`` (``type: transformer`` is the one family)."""
+    if is_null(node):
+        return None
+    entries = r.mapping(node, "intention_model")
+    if entries is None:
+        return None
+    r.known_keys(entries, INTENTION_MODEL_KEYS, "intention_model")
+    model_type = "transformer"
+    if "type" in entries:
+        model_type = r.choice(entries["type"].value, "intention_model type", INTENTION_MODEL_TYPES) or model_type
+    if "checkpoint" not in entries or is_null(entries["checkpoint"].value):
+        r.error(node, "intention_model names no checkpoint",
+                "add checkpoint: PATH (the model file, relative to the scenario file)")
+        return None
+    checkpoint = r.string(entries["checkpoint"].value, "intention_model checkpoint")
+    if checkpoint is None:
+        return None
+    return IntentionModelSpec(checkpoint=checkpoint, type=model_type, mark=r.mark(entries["checkpoint"].value))
 
 
 def _check_reverse_names(r: Reader, skills: dict[str, ReadSkill]) -> None:

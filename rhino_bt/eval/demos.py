@@ -27,6 +27,7 @@ from rhino_bt.dsl import load_script
 from rhino_bt.errors import RhinoError
 from rhino_bt.eval.rig import SimOptions, run_sim
 from rhino_bt.eval.support import progress_bar, require_sim
+from rhino_bt.intent.source import default_intention
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,10 @@ class DemoRun:
         return f"layout {self.layout} person {self.person} perturb {self.perturb}{' ood' if self.ood else ''}"
 
 
-def run_demo(script_path: str, layout: int, person: int, perturb: int, ood: bool, exact: bool = False) -> DemoRun:
+def run_demo(
+    script_path: str, layout: int, person: int, perturb: int, ood: bool, exact: bool = False,
+    intention: str | None = None,
+) -> DemoRun:
     """One whole run of the script in the simulation, checked.
 
     Args:
@@ -66,6 +70,8 @@ def run_demo(script_path: str, layout: int, person: int, perturb: int, ood: bool
         perturb: the perturbation seed (0: none).
         ood: the out-of-distribution scene.
         exact: perceive the person exactly (no tracker errors).
+        intention: ``oracle``, ``learned``, or None for the scenario's default
+            (:func:`rhino_bt.intent.source.default_intention`).
 
     Returns:
         The verdict.
@@ -73,19 +79,20 @@ def run_demo(script_path: str, layout: int, person: int, perturb: int, ood: bool
     script = load_script(script_path)
     assert script.expect is not None  # eval_demos_command checks it before any run
     start = time.monotonic()
-    options = SimOptions(layout=layout, person=person, ood=ood, perturb=perturb, exact_perception=exact)
+    options = SimOptions(layout=layout, person=person, ood=ood, perturb=perturb, exact_perception=exact,
+                         intention=intention)
     summary = run_sim(script, options=options)
     problems = tuple(summary.check(script.expect))
     return DemoRun(layout, person, perturb, ood, not problems, problems, round(time.monotonic() - start, 1))
 
 
-def _run(args: tuple[str, int, int, int, bool, bool]) -> DemoRun:
+def _run(args: tuple[str, int, int, int, bool, bool, str | None]) -> DemoRun:
     return run_demo(*args)
 
 
 def run_grid(
     script_path: str, layouts: Sequence[int], people: Sequence[int], perturbs: Sequence[int], ood: bool, jobs: int,
-    exact: bool = False,
+    exact: bool = False, intention: str | None = None,
 ) -> Iterator[DemoRun]:
     """Every (layout, person, perturbation seed) run, in ``jobs`` processes, yielded as each ends.
 
@@ -97,11 +104,12 @@ def run_grid(
         ood: the out-of-distribution scene.
         jobs: worker processes (1: in this process).
         exact: perceive the person exactly (no tracker errors).
+        intention: where intentions come from (:func:`run_demo`).
 
     Yields:
         Each run's verdict, in the order they end.
     """
-    tasks = [(script_path, lay, per, k, ood, exact) for k in perturbs for lay in layouts for per in people]
+    tasks = [(script_path, lay, per, k, ood, exact, intention) for k in perturbs for lay in layouts for per in people]
     if jobs <= 1:
         yield from map(_run, tasks)
         return
@@ -125,7 +133,7 @@ def eval_demos_command(
     script_path: str | Path,
     *,
     layouts: int = 3,
-    people: int = 3,
+    people: Sequence[int] = (0, 1, 2),
     perturbs: Sequence[int] = (1, 2, 3, 4, 5),
     ood: bool = False,
     jobs: int = 1,
@@ -133,13 +141,14 @@ def eval_demos_command(
     out: TextIO | None = None,
     err: TextIO | None = None,
     exact_perception: bool = False,
+    intention: str | None = None,
 ) -> int:
     """``rhino-bt eval demos``: run the grid, print each verdict and the pass rate, save the JSON; returns 0.
 
     Args:
         script_path: the demo script.
         layouts: layout seeds 0 .. layouts-1.
-        people: person seeds 0 .. people-1.
+        people: the person seeds.
         perturbs: the perturbation seeds.
         ood: the out-of-distribution scene.
         jobs: worker processes.
@@ -147,6 +156,7 @@ def eval_demos_command(
         out: where the verdicts go (stdout).
         err: where the progress bar goes (stderr).
         exact_perception: perceive the person exactly (default: through the tracker's errors).
+        intention: ``oracle``, ``learned``, or None for the scenario's default.
 
     Raises:
         RhinoError: when the script has no ``expect`` block to check.
@@ -157,10 +167,12 @@ def eval_demos_command(
     if script.expect is None:
         raise RhinoError(f"{script_path}: eval demos checks the script's expect block, and it has none")
     require_sim(script.scenario, "eval demos", source=str(script_path), timeline=script.timeline, experts=True)
-    total = layouts * people * len(perturbs)
+    kind = intention or default_intention(script.scenario)
+    total = layouts * len(people) * len(perturbs)
     runs: list[DemoRun] = []
     with progress_bar(total, script.scenario.id, "run", err) as progress:
-        grid = run_grid(str(script_path), range(layouts), range(people), list(perturbs), ood, jobs, exact_perception)
+        grid = run_grid(str(script_path), range(layouts), list(people), list(perturbs), ood, jobs, exact_perception,
+                        kind)
         for run in grid:
             runs.append(run)
             verdict = "pass" if run.passed else "FAIL: " + brief(run.problems)
@@ -168,7 +180,7 @@ def eval_demos_command(
             progress(len(runs), total, f"{sum(r.passed for r in runs)} passed")
     runs.sort(key=lambda r: (r.perturb, r.layout, r.person))
     passed = sum(r.passed for r in runs)
-    how = (" (O.O.D.)" if ood else "") + (", exact perception" if exact_perception else "")
+    how = (" (O.O.D.)" if ood else "") + (", exact perception" if exact_perception else "") + f", {kind} intention"
     print(f"{script.scenario.id}{how}: {passed} of {total} runs pass --check", file=out)
     target = Path(json_path) if json_path is not None else default_json_path(script_path, ood)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -176,7 +188,8 @@ def eval_demos_command(
         "script": str(script_path),
         "ood": ood,
         "layouts": layouts,
-        "people": people,
+        "people": list(people),
+        "intention": kind,
         "perturbs": list(perturbs),
         "exact_perception": exact_perception,
         "passed": passed,

@@ -37,7 +37,7 @@ from rhino_bt.compile import CompiledTree, compile_tree
 from rhino_bt.errors import RhinoError
 from rhino_bt.eval.checked import SuccessCheckedPolicy
 from rhino_bt.eval.support import require_sim
-from rhino_bt.intent.source import IntentionSource, ScriptIntentionSource
+from rhino_bt.intent.source import IntentionSource, intention_source
 from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.base import Policy, PolicyFactory, ReturnPolicy
 from rhino_bt.policies.experts import ExpertPolicies
@@ -250,6 +250,9 @@ class SimOptions:
         perturb: the perturbation seed (0: none).
         exact_perception: perceive the simulated person exactly, without the tracker's errors
             (:mod:`rhino_bt.sim.tracking`).
+        intention: where intentions come from: ``oracle`` (the script), ``learned`` (the
+            scenario's intention model), None for learned when the scenario names a model
+            (:func:`rhino_bt.intent.source.intention_source`).
     """
 
     layout: int = 0
@@ -261,6 +264,7 @@ class SimOptions:
     policies: str = "experts"
     perturb: int = 0
     exact_perception: bool = False
+    intention: str | None = None
 
 
 def overlay_of(record: dict[str, object]) -> Overlay:
@@ -328,8 +332,8 @@ def run_sim(
         outcomes=ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent)),
         tracking=None if opts.exact_perception else DEFAULT_TRACKING,
     )
+    source = intention_source(opts.intention, script)
     tree: CompiledTree = compile_tree(scenario, rig.policies(opts.policies), key_points=rig.kinematics.key_points)
-    source = ScriptIntentionSource(script, list(scenario.intentions))
     log = TickLog(log_path) if log_path is not None else None
     viewer = open_viewer(rig.world.model, rig.world.data) if opts.viewer else None
     video: VideoRecorder | None = None

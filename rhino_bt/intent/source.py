@@ -8,8 +8,10 @@ source answers one probability per intention class.
 - :class:`ScriptIntentionSource` plays a script's timeline: the scripted intention has
   probability 1 during ``[t, t + hold_s)``, idle otherwise. It is the ground truth that the
   ``--dry`` runs use, and the *oracle* source of ``--sim`` runs; it looks at the time alone.
-- The learned transformer (a later stage) implements the same protocol on the human
-  observation and the occupancy.
+- :class:`rhino_bt.intent.learned.LearnedIntentionSource` runs the scenario's trained intention
+  transformer on the perceived human and the occupancy (``--intention learned``).
+
+:func:`intention_source` is the one place a run's ``--intention`` becomes a source.
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from typing import Protocol
 
 import numpy as np
 
-from rhino_bt.scenario import IDLE, IntentionEvent, Script
+from rhino_bt.intent.learned import learned_source
+from rhino_bt.scenario import IDLE, IntentionEvent, Scenario, Script
 from rhino_bt.signals import Observation
 
 
@@ -76,3 +79,34 @@ class ScriptIntentionSource:
         """One-hot probabilities of the intention shown at ``t`` (the script alone decides)."""
         row: np.ndarray = self._onehot[self.intention_at(t)]
         return row
+
+
+INTENTION_SOURCES = ("oracle", "learned")
+"""What ``--intention`` may name: the script's ground truth, or the scenario's learned model."""
+
+
+def default_intention(scenario: Scenario) -> str:
+    """``learned`` when the scenario names an intention model, else ``oracle``."""
+    return "learned" if scenario.intention_model is not None else "oracle"
+
+
+def intention_source(kind: str | None, script: Script) -> IntentionSource:
+    """The source a run's ``--intention`` asks for.
+
+    Args:
+        kind: ``oracle`` (the script's timeline), ``learned`` (the model the scenario names:
+            :func:`rhino_bt.intent.learned.learned_source`), or None for
+            :func:`default_intention`.
+        script: the script being played.
+
+    Raises:
+        ValueError: for another kind.
+        rhino_bt.errors.ScenarioError: for ``learned`` without a usable model (at the
+            scenario's ``intention_model:`` line).
+    """
+    kind = kind or default_intention(script.scenario)
+    if kind == "oracle":
+        return ScriptIntentionSource(script, list(script.scenario.intentions))
+    if kind == "learned":
+        return learned_source(script.scenario)
+    raise ValueError(f"unknown intention source {kind!r}: expected one of {INTENTION_SOURCES}")

@@ -11,7 +11,15 @@ and the robot's occupancy. This recorder makes that data:
   held only 0.3 to 1 s (partial gestures), with idle gaps between; a gesture that hands
   something over (``handing_plate``) is shown with that object in the hand, put back where it
   was at the segment's end;
-- the robot's occupancy is drawn per segment from the states the scenario can reach;
+- a quarter of the segments start with something that is *not* an intention, labelled idle, as the
+  person does it in the whole runs: a hand reaching toward the robot (``hand_near``, as when
+  taking what the robot holds out), a disturbance of the world's (reaching for the can, a hand
+  on the paper), or perception lost for a moment;
+- 30 % of the segments are shown holding one or two of the things the robot hands over (the
+  tissue, the plate, the cap, the book), as the person does after taking them;
+- the robot's occupancy is drawn per segment from the states the scenario can reach, and the
+  person holds what it says they have (office: the cap while ``cap: human``, in the left hand,
+  as a run starts with it); a handing gesture of such an object is shown empty-handed otherwise;
 - the label of each frame is the gesture the simulated person shows at that frame (the human
   model's own ``shown_intention``), never anything derived from the perceived features.
 
@@ -39,8 +47,17 @@ from rhino_bt.occupancy import reachable_states
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.record.frames import human_row, occupancy_row, occupancy_values
 from rhino_bt.record.runner import TaskWorker, new_manifest, record_tasks
-from rhino_bt.scenario import IDLE, IntentionEvent, Scenario
+from rhino_bt.scenario import (
+    IDLE,
+    DisturbEvent,
+    HandNearEvent,
+    IntentionEvent,
+    PerceptionLostEvent,
+    Scenario,
+    TimelineEvent,
+)
 from rhino_bt.sim.perception import FEATURE_DIM, SCENARIO_OBJECTS
+from rhino_bt.worlds import WORLDS
 
 PART_S = 60.0
 """The length of one file (s)."""
@@ -56,6 +73,12 @@ DIRECT_SHARE = 0.3
 """The share of gestures that follow the previous one with no idle between (transitions)."""
 LEAD_S = 0.5
 """Idle at the start and the end of each segment (s)."""
+ACTIVITY_SHARE = 0.25
+"""The share of segments that start with an activity that is not an intention (labelled idle)."""
+ACTIVITY_S = (0.5, 2.5)
+"""How long such an activity lasts (s); a disturbance's reach comes on top."""
+HOLDING_SHARE = 0.3
+"""The share of segments shown with one or two handed-over objects in hand."""
 
 
 def offered_objects(scenario: Scenario) -> dict[str, dict[str, str]]:
@@ -88,16 +111,82 @@ class IntentionTask:
         return (f"{EPISODES}/person_{self.person:02d}/part_{self.part:03d}.h5",)
 
 
+@dataclass(frozen=True)
+class Activities:
+    """What a scenario's person does besides intentions (module docstring).
+
+    Args:
+        takes: the objects the robot hands over (the person may hold one).
+        disturbances: the world's disturbance kinds.
+    """
+
+    takes: tuple[str, ...]
+    disturbances: tuple[str, ...]
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> Activities:
+        """The activities of the scenario's world."""
+        world = WORLDS.get(scenario.world)
+        return cls(tuple(world.takes) if world else (), tuple(world.disturbances) if world else ())
+
+
+def _activity(rng: np.random.Generator, activities: Activities, t: float) -> tuple[TimelineEvent, float]:
+    """One activity that is not an intention, at ``t``: (its event, when it is over)."""
+    length = float(rng.uniform(*ACTIVITY_S))
+    kinds = ["near", "lost"] + (["disturb"] if activities.disturbances else [])
+    kind = kinds[int(rng.integers(len(kinds)))]
+    if kind == "near":
+        return HandNearEvent(t, length), t + length + 0.6
+    if kind == "lost":
+        return PerceptionLostEvent(t, min(length, 1.0)), t + min(length, 1.0)
+    disturbance = activities.disturbances[int(rng.integers(len(activities.disturbances)))]
+    return DisturbEvent(t, disturbance, hold_s=length), t + length + 2.5
+
+
 def segment(
-    rng: np.random.Generator, intentions: Sequence[str], offered: Mapping[str, Mapping[str, str]]
-) -> tuple[list[IntentionEvent], dict[str, str], float]:
-    """One segment: (its events from its start, what the person holds, its length in s)."""
-    first = str(rng.choice(list(intentions)))
-    holding = dict(offered.get(first, {}))
-    # with an object in hand only that object's gestures (and idle) are shown
-    allowed = [i for i in intentions if dict(offered.get(i, {})) == holding or (holding and i == IDLE)]
-    events: list[IntentionEvent] = []
+    rng: np.random.Generator, intentions: Sequence[str], offered: Mapping[str, Mapping[str, str]],
+    activities: Activities = Activities((), ()), held: Mapping[str, str] | None = None,
+    bound: frozenset[str] = frozenset(),
+) -> tuple[list[TimelineEvent], dict[str, str], float]:
+    """One segment: (its events from its start, what the person holds, its length in s).
+
+    Args:
+        rng: the recording's generator.
+        intentions: the scenario's intentions.
+        offered: the gestures shown with an object in hand (:func:`offered_objects`).
+        activities: what else the person does.
+        held: what the occupancy says the person holds (``cap: human``): held all segment.
+        bound: the objects whose whereabouts the occupancy tracks: in hand only while the
+            occupancy says the person has them; their handing gestures are shown empty-handed
+            otherwise (a request the planner refuses, as a person may still make it).
+    """
+    holding = dict(held or {})
+    takes = [name for name in activities.takes if name not in bound]  # the occupancy says where those are
+    if takes and rng.random() < HOLDING_SHARE:
+        # one or two handed-over objects in hand, as after taking them from the robot
+        for name in rng.permutation(takes)[: int(rng.integers(1, 3))]:
+            free = [h for h in ("left", "right") if h not in holding.values()]
+            if free and str(name) not in holding:
+                holding[str(name)] = str(rng.choice(free))
+    if holding:
+        # the gestures that hand nothing over, or hand over what is held
+        allowed = [i for i in intentions if i not in offered or set(offered[i]) <= set(holding)]
+        first = str(rng.choice(allowed))
+    else:
+        def in_hand(intention: str) -> dict[str, str]:
+            # a handing gesture of an object the occupancy places elsewhere is shown empty-handed
+            return {k: v for k, v in offered.get(intention, {}).items() if k not in bound}
+
+        first = str(rng.choice(list(intentions)))
+        holding = in_hand(first)
+        # with an object to hand over only that object's gestures (and idle) are shown
+        allowed = [i for i in intentions if in_hand(i) == holding or (holding and i == IDLE)]
+    events: list[TimelineEvent] = []
     t = LEAD_S
+    if not holding and rng.random() < ACTIVITY_SHARE:
+        event, t = _activity(rng, activities, t)
+        events.append(event)
+        t += float(rng.uniform(*GAP_S))
     for k in range(int(rng.integers(1, 4))):
         name = first if k == 0 else str(rng.choice(allowed))
         if k and rng.random() >= DIRECT_SHARE:
@@ -121,6 +210,7 @@ def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...
     objects = objects_in(rig.world, SCENARIO_OBJECTS.get(scenario.world, ()))
     classes = tuple(scenario.intentions)
     offered = offered_objects(scenario)
+    activities = Activities.of(scenario)
     states = sorted(reachable_states(scenario))
     values = occupancy_values(scenario)
     period = scenario.period_s
@@ -130,13 +220,16 @@ def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...
     valid = np.zeros(n, bool)
     label = np.zeros(n, np.int16)
     occupancy = np.zeros((n, len(values)), np.int8)
+    bound = frozenset(v for v in scenario.state if v in rig.world.objects)
     k = 0
     while k < n:
-        events, holding, length = segment(rng, classes, offered)
+        state = states[int(rng.integers(0, len(states)))].as_dict()
+        # an object the occupancy gives the person is in their left hand, as a run starts with it
+        held = {v: "left" for v in bound if state[v] == "human"}
+        events, holding, length = segment(rng, classes, offered, activities, held, bound)
         start_k = k
         human = rig.play(events, holding, now=k * period)
         home = {name: (rig.world.object_pos(name), rig.world.object_quat(name)) for name in holding}
-        state = states[int(rng.integers(0, len(states)))].as_dict()
         row = occupancy_row(scenario, values, state)
         while k < n and (k - start_k) * period < length:
             t = k * period

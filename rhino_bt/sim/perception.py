@@ -327,3 +327,32 @@ def feature_vector(obs: HumanObservation, object_names: Sequence[str]) -> np.nda
         out[base + 5] = f.nearest_distance[k]
         out[base + 6] = f.nearest_iou[k]
     return out
+
+
+def features_of_vector(vector: np.ndarray, object_names: Sequence[str]) -> HumanFeatures:
+    """The :class:`HumanFeatures` that :func:`feature_vector` turns into ``vector``: its inverse
+    (a recording's rows played back as observations, e.g. to time a learned source).
+
+    Args:
+        vector: a (67,) feature vector.
+        object_names: the scenario's 5 objects, as given to :func:`feature_vector`.
+
+    Raises:
+        ValueError: for a vector that is not 67 long.
+    """
+    v = np.asarray(vector, dtype=float).reshape(-1)
+    if v.shape != (FEATURE_DIM,):
+        raise ValueError(f"a feature vector has {FEATURE_DIM} values, got {v.shape[0]}")
+    nearest: list[str | None] = []
+    for k in range(2):
+        onehot = v[53 + 7 * k:58 + 7 * k]
+        nearest.append(object_names[int(onehot.argmax())] if onehot.max() > 0.5 else None)
+    return HumanFeatures(
+        rotations_6d=v[ROTATIONS].reshape(6, 6).copy(),
+        hand_joints=v[HAND_JOINTS].copy(),
+        hand_xy=v[48:52].reshape(2, 2).copy(),
+        head_z=float(v[52]),
+        nearest_object=(nearest[0], nearest[1]),
+        nearest_distance=np.array([v[58], v[65]]),
+        nearest_iou=np.array([v[59], v[66]]),
+    )

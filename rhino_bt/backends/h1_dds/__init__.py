@@ -1,7 +1,8 @@
 """The real Unitree H1 over Cyclone DDS (``pip install ".[h1]"``).
 
 - :mod:`.messages`: the unitree_go IDL structs (LowCmd_, LowState_, MotorCmds_, ...) and the
-  project's human hand-points topic.
+  project's two human topics: the hand points (the safety guard's) and the perceived features
+  (the learned intention's).
 - :mod:`.crc`: the CRC the robot checks on every LowCmd_ (needs no DDS).
 - :mod:`.dds`: participants pinned to one interface (the loopback config of the bridge and tests).
 - :mod:`.backend`: :class:`~.backend.H1DdsBackend`, the Backend protocol on those topics, with

@@ -3,9 +3,11 @@
 One tick (30 Hz, driven by the tick loop on the wall clock):
 
 - ``read(t)``: the newest ``LowState_`` (arm motors 12-19 -> the profile's arm joints), the
-  newest Inspire hand state (Inspire units -> radians), the newest human hand points of the
-  project's ``rt/rhino/human_hands`` topic; the 14 safety key points by forward kinematics
-  (pinocchio) of the measured joints, as in simulation.
+  newest Inspire hand state (Inspire units -> radians), the newest perceived human from the
+  perception adapter (:mod:`rhino_bt.backends.perception`; by default the project's
+  ``rt/rhino/human_hands`` and ``rt/rhino/human_features`` topics, paired by stamp: the hand
+  points and, when they came, that frame's features); the 14 safety key points by forward
+  kinematics (pinocchio) of the measured joints, as in simulation.
 - ``write(command)``: one ``LowCmd_`` on ``rt/lowcmd`` (arm targets with the profile's kp/kd
   and the arms' gravity torque as feed-forward, legs and torso locked at the pose measured at
   start, the CRC the robot checks) and one ``MotorCmds_`` on ``rt/inspire/cmd``.
@@ -54,15 +56,16 @@ from rhino_bt.backends.h1_dds.messages import (
     TOPIC_HAND_CMD,
     TOPIC_HAND_STATE,
     TOPIC_HUMAN,
+    TOPIC_HUMAN_FEATURES,
     TOPIC_LOWCMD,
     TOPIC_LOWSTATE,
-    HumanHands_,
     LowCmd_,
     LowState_,
     MotorCmd_,
     MotorCmds_,
     MotorStates_,
 )
+from rhino_bt.backends.perception import DdsHumanPerception, HumanPerception, PerceivedHuman
 from rhino_bt.errors import RhinoError
 from rhino_bt.robots import h1
 from rhino_bt.robots.kinematics import H1Kinematics
@@ -102,7 +105,8 @@ class DdsSettings:
         watchdog_s: no ``write()`` for this long -> the watchdog holds.
         stale_hold_s: no new ``LowState_`` for this long -> commands become holds.
         stale_stop_s: no new ``LowState_`` for this long -> :class:`RobotLost`.
-        human_timeout_s: hand points older than this count as no human observation.
+        human_timeout_s: a perceived human (hand points) older than this counts as no human
+            observation.
         hold_s: how long ``close()`` holds before releasing.
         release_s: how long ``close()`` sends the damping command.
         resume_ramp_s: the ramp after a watchdog hold.
@@ -135,6 +139,7 @@ class DdsCounters:
     stale_holds: int = 0
     wrist_warned: bool = False
     human_seen: bool = False
+    human_features_seen: bool = False
     hand_state_seen: bool = False
     notes: list[str] = field(default_factory=list)
 
@@ -154,6 +159,9 @@ class H1DdsBackend:
         dry_run: read only, never send.
         camera: the head camera's adapter, whose views every reading carries (none by
             default; :mod:`rhino_bt.backends.camera`).
+        perception: where the perceived human comes from (:mod:`rhino_bt.backends.perception`);
+            by default the project's two human topics on this backend's participant
+            (:class:`~rhino_bt.backends.perception.DdsHumanPerception`).
     """
 
     def __init__(
@@ -164,6 +172,7 @@ class H1DdsBackend:
         *,
         dry_run: bool = False,
         camera: CameraAdapter | None = None,
+        perception: HumanPerception | None = None,
     ) -> None:
         self.profile = profile
         self.camera = camera
@@ -187,14 +196,13 @@ class H1DdsBackend:
         self._node = DdsNode(settings.domain, settings.iface)
         self._state_reader = self._node.reader(TOPIC_LOWSTATE, LowState_)
         self._hand_reader = self._node.reader(TOPIC_HAND_STATE, MotorStates_)
-        self._human_reader = self._node.reader(TOPIC_HUMAN, HumanHands_)
+        self.perception: HumanPerception = DdsHumanPerception(self._node) if perception is None else perception
         self._cmd_writer = None if dry_run else self._node.writer(TOPIC_LOWCMD, LowCmd_)
         self._hand_writer = None if dry_run else self._node.writer(TOPIC_HAND_CMD, MotorCmds_)
         self._lock = threading.Lock()
         self._state: LowState_ | None = None
         self._state_at = -1.0
-        self._human: HumanHands_ | None = None
-        self._human_at = -1.0
+        self._human: PerceivedHuman | None = None
         self._q = profile.idle_pose({})
         self._q[self._wrist_idx] = h1.WRIST_HOLD_RAD
         self._locked_q = np.zeros(N_MOTORS)
@@ -220,10 +228,12 @@ class H1DdsBackend:
         if hands is not None and len(hands.states) >= N_HAND:
             self._q[self._hand_idx] = h1.rad_from_inspire(np.array([s.q for s in hands.states[:N_HAND]]))
             self.counters.hand_state_seen = True
-        human = latest(self._human_reader)
+        human = self.perception.poll()
         if human is not None:
-            self._human, self._human_at = human, now
+            self._human = human
             self.counters.human_seen = True
+            if human.observation is not None and human.observation.features is not None:
+                self.counters.human_features_seen = True
 
     def state_age(self) -> float:
         """Seconds since the last new ``LowState_`` was taken (inf before the first)."""
@@ -258,7 +268,10 @@ class H1DdsBackend:
     # ------------------------------------------------------------------ the Backend protocol
 
     def read(self, t: float) -> Observation:
-        """The measured robot, its key points, the human hand points and the camera's views at ``t``.
+        """The measured robot, its key points, the perceived human and the camera's views at ``t``.
+
+        The human is the perception adapter's newest report when it is at most
+        ``human_timeout_s`` old, else None (the safety guard's unobserved human).
 
         Raises:
             RobotLost: when no new ``LowState_`` came for ``stale_stop_s``.
@@ -267,7 +280,7 @@ class H1DdsBackend:
             self._poll()
             q = self._q.copy()
             state = self._state
-            human, human_at = self._human, self._human_at
+            human = self._human
         age = self.state_age()
         if age > self.settings.stale_stop_s:
             raise RobotLost(
@@ -280,12 +293,8 @@ class H1DdsBackend:
             dq[self._arm_idx] = [state.motor_state[m].dq for m in self._arm_motor]
         robot = RobotState(q, dq, self.kinematics.key_points(q))
         observed: HumanObservation | None = None
-        if (
-            human is not None
-            and human.valid
-            and time.monotonic() - human_at <= self.settings.human_timeout_s
-        ):
-            observed = HumanObservation(np.asarray(human.points, dtype=float).reshape(10, 3))
+        if human is not None and human.age_s() <= self.settings.human_timeout_s:
+            observed = human.observation
         images = self.camera.capture(t) if self.camera is not None else NO_IMAGES
         return Observation(t, robot, observed, images)
 
@@ -322,6 +331,7 @@ class H1DdsBackend:
             self._closed = True
         if self.camera is not None:
             self.camera.close()
+        self.perception.close()
         if self._watchdog is not None:
             self._watchdog.join(timeout=1.0)
         if self.dry_run or self._ramp_from is None:
@@ -425,6 +435,10 @@ class H1DdsBackend:
         lines.append(f"  imu quaternion (w x y z) {', '.join(f'{v:+.3f}' for v in imu.quaternion)}")
         hands = "seen" if self.counters.hand_state_seen else f"none on {TOPIC_HAND_STATE}"
         human = "seen" if self.counters.human_seen else f"none on {TOPIC_HUMAN} (the safety guard will hold)"
-        lines.append(f"  Inspire hand state: {hands}; human hand points: {human}")
+        features = (
+            "seen" if self.counters.human_features_seen
+            else f"none on {TOPIC_HUMAN_FEATURES} (--intention learned sees no human)"
+        )
+        lines.append(f"  Inspire hand state: {hands}; human hand points: {human}; human features: {features}")
         lines.append(f"  wrist roll: no DDS slot, {h1.DDS_WRIST} at {h1.WRIST_HOLD_RAD:g} rad; head: not on DDS")
         return "\n".join(lines)

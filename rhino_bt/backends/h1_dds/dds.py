@@ -17,6 +17,8 @@ for Cyclone's own tools (``ddsls``).
 
 from __future__ import annotations
 
+import atexit
+import gc
 import sys
 from typing import Any, TypeVar
 
@@ -77,6 +79,15 @@ def cyclone_config(iface: str) -> str:
 
 
 _DOMAINS: dict[int, tuple[Domain, str]] = {}
+
+
+@atexit.register
+def _delete_domains() -> None:
+    """Delete the domains before the interpreter tears itself down: a Cyclone ``Domain`` deleted
+    in the shutdown's own garbage collection can hang in ``dds_delete`` (seen in 6 of 60 runs of a
+    bridge and a backend under EGL; none in 48 with this hook)."""
+    _DOMAINS.clear()
+    gc.collect()
 
 
 def _domain(domain: int, iface: str) -> Domain:

@@ -16,19 +16,32 @@ Topics (:data:`TOPIC_LOWCMD` and so on):
 - ``rt/lowcmd`` (``LowCmd_``, 20 motor slots) and ``rt/lowstate`` (``LowState_``);
 - ``rt/inspire/cmd`` (``MotorCmds_``, 12 commands) and ``rt/inspire/state`` (``MotorStates_``):
   the Inspire hands' DFX service, q in [0, 1], 1 = open;
-- ``rt/rhino/human_hands`` (``HumanHands_``): this project's own topic, the human's 10 hand
-  points in the robot's base frame, published by the simulator bridge (its simulated human)
-  or, on the real robot, by whatever perception process is used; it is not a Unitree type.
+- ``rt/rhino/human_hands`` (``HumanHands_``) and ``rt/rhino/human_features``
+  (``HumanFeatures_``): this project's own topics, not Unitree types. The first carries the
+  human's 10 hand points (what the safety guard measures against), the second the rest of what
+  perception reports of the human (:class:`~rhino_bt.signals.HumanFeatures`: what the learned
+  intention model reads). One perceived frame is one message on each, with the same ``stamp``;
+  the simulator bridge publishes both for its simulated human, and on the real robot a
+  perception process publishes them (:mod:`rhino_bt.backends.perception`).
+
+The pure functions at the end are the two ends of the human topics: :func:`hands_message` and
+:func:`features_message` encode a :class:`~rhino_bt.signals.HumanObservation` as the bridge
+publishes it, :func:`points_of` and :func:`features_of` decode what a reader took, so the round
+trip is testable without a network.
 
 Importing this module needs the ``cyclonedds`` package (``pip install ".[h1]"``).
 """
 
-
+# No ``from __future__ import annotations`` here: Cyclone reads the members' IDL types from the
+# class annotations at class creation, so they must stay real objects, not strings.
 from dataclasses import dataclass, field
 
+import numpy as np
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.annotations import final
 from cyclonedds.idl.types import array, float32, float64, int16, int32, sequence, uint8, uint16, uint32
+
+from rhino_bt.signals import HumanFeatures, HumanObservation
 
 TOPIC_LOWCMD = "rt/lowcmd"
 """Arm (and leg) motor commands to the robot."""
@@ -40,6 +53,8 @@ TOPIC_HAND_STATE = "rt/inspire/state"
 """Inspire hand states (12: right hand first)."""
 TOPIC_HUMAN = "rt/rhino/human_hands"
 """This project's topic: the human's hand points for the safety guard."""
+TOPIC_HUMAN_FEATURES = "rt/rhino/human_features"
+"""This project's topic: the rest of the perceived human (rotations, fingers, nearest objects)."""
 
 N_MOTORS = 20
 """Motor slots in the unitree_go LowCmd_/LowState_."""
@@ -47,6 +62,10 @@ N_HAND = 12
 """Inspire hand slots: 6 per hand, right first."""
 N_HUMAN_POINTS = 10
 """Human hand points: wrist and four finger points per hand, left first."""
+N_ROTATION_VALUES = 36
+"""6D rotations of the human's shoulders, elbows and wrists: 6 segments x 6 values."""
+N_HUMAN_HAND_JOINTS = 12
+"""The human's finger joints: 6 per hand, left first."""
 
 
 def _zeros(n: int) -> list[int]:
@@ -204,3 +223,137 @@ class HumanHands_(IdlStruct, typename="rhino_bt.msg.dds_.HumanHands_"):
     stamp: float64 = 0.0
     valid: uint8 = 0
     points: array[float32, 30] = field(default_factory=lambda: _fzeros(3 * N_HUMAN_POINTS))
+
+
+@final
+@dataclass
+class HumanFeatures_(IdlStruct, typename="rhino_bt.msg.dds_.HumanFeatures_"):
+    """This project's perceived human beyond the hand points: :class:`~rhino_bt.signals.HumanFeatures`.
+
+    One message per perceived frame, beside that frame's ``HumanHands_`` with the same
+    ``stamp`` (the reader pairs them by it). Positions are metres in the robot's base frame (the
+    pelvis: x forward, y left, z up), angles radians.
+
+    Members:
+
+    - ``stamp`` (float64): the publisher's time of the frame (s), equal to its ``HumanHands_``'s.
+    - ``valid`` (uint8): 0 while perception sees no human (then the rest means nothing).
+    - ``rotations_6d`` (float32[36]): the base-frame rotations of the upper arm, forearm and
+      hand (the segments the shoulder, elbow and wrist drive), in the order L shoulder, L elbow,
+      L wrist, R shoulder, R elbow, R wrist; each as its rotation matrix's first two columns,
+      column by column: ``R00, R10, R20, R01, R11, R21``.
+    - ``hand_joints`` (float32[12]): the human's finger joint angles, left hand then right, per
+      hand thumb rotation, thumb bend, index, middle, ring, pinky (rad, 0 = open).
+    - ``hand_xy`` (float32[4]): the left wrist's x, y, then the right wrist's (m).
+    - ``head_z`` (float32): the height of the human's head centre (m).
+    - ``nearest_object`` (string[2]): per hand (left, right) the name of the nearest scene
+      object (the world's object names, e.g. ``plate``); an empty string when there is none.
+    - ``nearest_distance`` (float32[2]): per hand, the distance from the hand's centre to that
+      object's box (m, 0 inside it).
+    - ``nearest_iou`` (float32[2]): per hand, the intersection over union of the hand's and the
+      object's boxes in the robot's head-camera image, in [0, 1].
+    """
+
+    stamp: float64 = 0.0
+    valid: uint8 = 0
+    rotations_6d: array[float32, 36] = field(default_factory=lambda: _fzeros(N_ROTATION_VALUES))
+    hand_joints: array[float32, 12] = field(default_factory=lambda: _fzeros(N_HUMAN_HAND_JOINTS))
+    hand_xy: array[float32, 4] = field(default_factory=lambda: _fzeros(4))
+    head_z: float32 = 0.0
+    nearest_object: array[str, 2] = field(default_factory=lambda: ["", ""])
+    nearest_distance: array[float32, 2] = field(default_factory=lambda: _fzeros(2))
+    nearest_iou: array[float32, 2] = field(default_factory=lambda: _fzeros(2))
+
+
+def _floats(values: object, n: int) -> list[float]:
+    """``values`` flattened to ``n`` Python floats (what an IDL array member takes)."""
+    flat = np.asarray(values, dtype=float).reshape(-1)
+    if flat.shape != (n,):
+        raise ValueError(f"expected {n} values, got {flat.shape[0]}")
+    return [float(v) for v in flat]
+
+
+def hands_message(stamp: float, observation: HumanObservation | None) -> HumanHands_:
+    """The ``HumanHands_`` of one perceived frame.
+
+    Args:
+        stamp: the publisher's time of the frame (s).
+        observation: what perception reports, or None when it sees no human (``valid`` 0).
+
+    Returns:
+        The message.
+
+    Raises:
+        ValueError: when the hand points are not 10 x 3.
+    """
+    msg = HumanHands_(stamp=float(stamp))
+    if observation is not None:
+        msg.valid = 1
+        msg.points = _floats(observation.hand_points, 3 * N_HUMAN_POINTS)
+    return msg
+
+
+def features_message(stamp: float, observation: HumanObservation | None) -> HumanFeatures_:
+    """The ``HumanFeatures_`` of one perceived frame.
+
+    Args:
+        stamp: the publisher's time of the frame (s), the same as its ``HumanHands_``'s.
+        observation: what perception reports; None, or one without features (``valid`` 0).
+
+    Returns:
+        The message.
+
+    Raises:
+        ValueError: when a feature array has the wrong number of values.
+    """
+    msg = HumanFeatures_(stamp=float(stamp))
+    f = None if observation is None else observation.features
+    if f is None:
+        return msg
+    msg.valid = 1
+    msg.rotations_6d = _floats(f.rotations_6d, N_ROTATION_VALUES)
+    msg.hand_joints = _floats(f.hand_joints, N_HUMAN_HAND_JOINTS)
+    msg.hand_xy = _floats(f.hand_xy, 4)
+    msg.head_z = float(f.head_z)
+    msg.nearest_object = [name or "" for name in f.nearest_object]
+    msg.nearest_distance = _floats(f.nearest_distance, 2)
+    msg.nearest_iou = _floats(f.nearest_iou, 2)
+    return msg
+
+
+def points_of(msg: HumanHands_) -> np.ndarray | None:
+    """The hand points a ``HumanHands_`` carries.
+
+    Args:
+        msg: the message as taken from the topic.
+
+    Returns:
+        The 10 x 3 points (m, robot base frame), or None when ``valid`` is 0.
+    """
+    if not msg.valid:
+        return None
+    return np.asarray(msg.points, dtype=float).reshape(N_HUMAN_POINTS, 3)
+
+
+def features_of(msg: HumanFeatures_) -> HumanFeatures | None:
+    """The :class:`~rhino_bt.signals.HumanFeatures` a ``HumanFeatures_`` carries.
+
+    Args:
+        msg: the message as taken from the topic.
+
+    Returns:
+        The features (the shapes of :class:`~rhino_bt.signals.HumanFeatures`, float64 of the
+        float32 values sent), or None when ``valid`` is 0.
+    """
+    if not msg.valid:
+        return None
+    left, right = msg.nearest_object
+    return HumanFeatures(
+        rotations_6d=np.asarray(msg.rotations_6d, dtype=float).reshape(6, 6),
+        hand_joints=np.asarray(msg.hand_joints, dtype=float),
+        hand_xy=np.asarray(msg.hand_xy, dtype=float).reshape(2, 2),
+        head_z=float(msg.head_z),
+        nearest_object=(left or None, right or None),
+        nearest_distance=np.asarray(msg.nearest_distance, dtype=float),
+        nearest_iou=np.asarray(msg.nearest_iou, dtype=float),
+    )

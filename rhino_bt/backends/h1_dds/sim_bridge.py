@@ -20,10 +20,14 @@ given) and runs it in real time as the H1 would answer on the wire:
   finger angles for the world's finger servos; the state goes out at 100 Hz.
 - **What the real H1 does not carry**: the wrist roll is servoed at ``h1.WRIST_HOLD_RAD`` (the
   profile holds it) and the head at its idle pose (its servos are not on DDS).
-- **The human** (``rt/rhino/human_hands``, 30 Hz): the simulated leader's 10 hand points in the
-  robot's base frame, ``valid = 0`` while the script says perception is lost. This is the
-  project's own topic: the real robot has no human perception on DDS, so on the real robot a
-  separate perception process publishes the same topic, and the backend reads it the same way.
+- **The human** (``rt/rhino/human_features`` and ``rt/rhino/human_hands``, 30 Hz): what the
+  robot's perception would report of the simulated leader, through the tracker's errors as in
+  ``--sim`` (:class:`~rhino_bt.sim.tracking.TrackedHuman`): each frame its features (rotations,
+  finger joints, wrists, head, nearest objects) and then its 10 hand points, both with the
+  frame's stamp (the session time), ``valid = 0`` while the tracker drops the human or the
+  script says perception is lost. These are the project's own topics: the real robot has no
+  human perception on DDS, so on the real robot a separate perception process publishes the
+  same topics (:mod:`rhino_bt.backends.perception`), and the backend reads them the same way.
 - **Sessions**: the human plays the script from the first ``LowCmd_`` on (the backend's tick
   0), so the script's times line up with the run's; a gap of ``session_gap_s`` without
   commands ends the session and the next command starts the script again.
@@ -63,7 +67,7 @@ applied a new command."""
 HAND_EVERY = 5
 """Publish the hand state every this many steps (100 Hz)."""
 HUMAN_EVERY = 17
-"""Pose the human and publish its hand points every this many steps (about 30 Hz)."""
+"""Pose the human and publish its features and hand points every this many steps (about 30 Hz)."""
 
 
 @dataclass
@@ -143,6 +147,7 @@ class SimBridge:
         self._state_writer = node.writer(idl.TOPIC_LOWSTATE, idl.LowState_)
         self._hand_writer = node.writer(idl.TOPIC_HAND_STATE, idl.MotorStates_)
         self._human_writer = node.writer(idl.TOPIC_HUMAN, idl.HumanHands_)
+        self._features_writer = node.writer(idl.TOPIC_HUMAN_FEATURES, idl.HumanFeatures_)
         self._state = idl.LowState_()
         self._state.imu_state.accelerometer = [0.0, 0.0, 9.81]
         self._target = np.zeros((5, len(self._arm_slot)))  # q, dq, tau, kp, kd
@@ -211,16 +216,16 @@ class SimBridge:
         self._hand_writer.write(idl.MotorStates_(states=[idl.MotorState_(q=float(u)) for u in units]))
 
     def _publish_human(self, now: float) -> None:
+        """Pose the human for the session time and publish one perceived frame on both topics."""
         if self._perceived is None or self._session_start is None:
             return
         t = now - self._session_start
         self._perceived.step(t)
         seen = self._perceived.observe(t)
-        msg = idl.HumanHands_(stamp=t)
-        if seen is not None:
-            msg.valid = 1
-            msg.points = [float(v) for v in np.asarray(seen.hand_points, dtype=float).reshape(-1)]
-        self._human_writer.write(msg)
+        # Features first, then the hand points, one stamp: a reader that has the points of a
+        # frame then has its features too (rhino_bt.backends.perception pairs them by stamp).
+        self._features_writer.write(idl.features_message(t, seen))
+        self._human_writer.write(idl.hands_message(t, seen))
 
     # ------------------------------------------------------------------ the loop
 
