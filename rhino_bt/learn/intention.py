@@ -37,7 +37,7 @@ from rhino_bt.datasets.format import Manifest
 from rhino_bt.errors import RhinoError
 from rhino_bt.eval.metrics import mean_ap, per_class_ap
 from rhino_bt.eval.plots import draw_curves
-from rhino_bt.intent.model.configuration import IntentionConfig, TrainingConfig, default_config
+from rhino_bt.intent.model.configuration import TrainingConfig, default_config
 from rhino_bt.intent.model.features import Normalisation
 from rhino_bt.intent.model.frames import IntentionFrames
 from rhino_bt.intent.model.modeling import IntentionModel, build_model
@@ -228,7 +228,7 @@ def train_intention(
               f"val mAP {val_map:.4f} ({seconds:.0f} s)", file=stream, flush=True)
         if val_map > best:
             best = val_map
-            save_model(out, model, norm, _record(data, variant, config, training, history, dist, device))
+            save_model(out, model, norm, _record(data, variant, model, training, history, dist, device))
         opt_tensors, opt_doc = optimizer_state(optimizer)
         save_checkpoint(resume, RESUME_KIND, {**{f"model/{k}": v for k, v in model.state_dict().items()},
                                               **opt_tensors},
@@ -247,7 +247,7 @@ def train_intention(
     return history
 
 
-def _record(data: Path, variant: str, config: IntentionConfig, training: TrainingConfig,
+def _record(data: Path, variant: str, model: IntentionModel, training: TrainingConfig,
             history: list[dict[str, float]], dist: Distributed, device: str) -> Mapping[str, Any]:
     manifest = Manifest.load(data)
     return {
@@ -255,5 +255,5 @@ def _record(data: Path, variant: str, config: IntentionConfig, training: Trainin
         "training": asdict(training), "history": history, "processes": dist.world, "device": device,
         "threads": torch.get_num_threads(), "torch": torch.__version__, "seconds": sum(h.get("seconds", 0.0)
                                                                                      for h in history),
-        "parameters": sum(p.numel() for p in build_model(config).parameters()),
+        "parameters": sum(p.numel() for p in model.parameters()),
     }
