@@ -39,11 +39,21 @@ from rhino_bt import dsl
 from rhino_bt.backends.h1_dds.crc import lowcmd_crc
 from rhino_bt.baseline import AlgorithmOneMachine
 from rhino_bt.compile import compile_tree
-from rhino_bt.eval.rig import SimOptions, run_sim
+from rhino_bt.datasets.format import TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW
+from rhino_bt.eval.episode import prepare_start, run_skill, start_skill
+from rhino_bt.eval.rig import SimOptions, build_rig, run_sim
+from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.intent.debouncer import IntentReading
+from rhino_bt.intent.learned import learned_source
 from rhino_bt.nodes.blackboard import TickClock
 from rhino_bt.nodes.planner import PlannerState, SkillRun
 from rhino_bt.nodes.safety import SafetyMonitor, SafetyReport
+from rhino_bt.policies.act.configuration import cpu_config
+from rhino_bt.policies.act.modeling import ACTPolicy
+from rhino_bt.policies.act.policy import ACTSkillPolicy
+from rhino_bt.policies.act.storage import ACTNormalisation, LoadedACT
+from rhino_bt.policies.base import Policy, checkpoint_path
+from rhino_bt.policies.joints import skill_joints
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots import h1
 from rhino_bt.robots.h1 import PROFILES
@@ -52,7 +62,7 @@ from rhino_bt.runtime.loop import Tickable
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import SafetyParams, Scenario, Script
-from rhino_bt.signals import Command, Observation
+from rhino_bt.signals import CameraSpec, Command, Observation
 
 TARGET_TREE_P99_US = 300.0
 TARGET_RATIO = 3.0
@@ -675,4 +685,110 @@ def bench_dds_command(args: argparse.Namespace) -> int:
     )
     if args.json:
         Path(args.json).write_text(json.dumps(trip.as_dict(), indent=2) + "\n", encoding="utf-8")
+    return 0
+
+
+# ----------------------------------------------------------------------------- --learned
+
+TARGET_LEARNED_P99_MS = 16.0
+"""The learned loop's target: p99 of one tick's thinking, half the 30 Hz deadline."""
+DEADLINE_MS = 1000.0 / 30.0
+
+
+@dataclass(frozen=True)
+class LearnedLoop:
+    """One 30 Hz tick with the learned intention and an ACT leaf active.
+
+    Args:
+        scenario: the scenario.
+        skill: the ACT skill that ran.
+        trained: whether its checkpoint was the scenario's (else untrained weights of the CPU
+            size: the same cost).
+        decide_ms: each tick's work without the backend's (the intention model, the tree with
+            the ACT policy, the command filter).
+        tick_ms: each tick's whole work, rendering the head camera and the physics included.
+    """
+
+    scenario: str
+    skill: str
+    trained: bool
+    decide_ms: list[float]
+    tick_ms: list[float]
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON form: the percentiles."""
+        def stats(values: list[float]) -> dict[str, float]:
+            return {"p50": float(np.percentile(values, 50)), "p99": float(np.percentile(values, 99)),
+                    "max": float(max(values))}
+        return {"scenario": self.scenario, "skill": self.skill, "trained": self.trained, "ticks": len(self.decide_ms),
+                "decide_ms": stats(self.decide_ms), "tick_ms": stats(self.tick_ms),
+                "target_p99_ms": TARGET_LEARNED_P99_MS, "deadline_ms": DEADLINE_MS}
+
+
+def measure_learned(scenario_name: str = "dining", skill: str = "pick_can", episodes: int = 3) -> LearnedLoop:
+    """Run ``skill`` by its ACT with the learned intention on held-out episodes, timing each tick.
+
+    The scenario's checkpoint is used when it exists; otherwise an untrained policy of the CPU
+    size (:func:`~rhino_bt.policies.act.configuration.cpu_config`), whose cost is the same.
+    """
+    scenario = resolve_scenario(scenario_name)
+    spec = scenario.skills[skill]
+    path = checkpoint_path(scenario, spec)
+    trained = path is not None and path.is_file()
+    decide: list[float] = []
+    whole: list[float] = []
+    for i in range(episodes):
+        rig = build_rig(scenario, layout=TRAIN_LAYOUTS_BELOW + i, person=TRAIN_PEOPLE_BELOW + i, perturb=1,
+                        holding={})
+        if not prepare_start(rig, skill):
+            continue
+        start_skill(rig, skill)
+        policy: Policy
+        if trained:
+            policy = rig.policies("learned", learned=(skill,)).policy_for(spec)
+        else:
+            joints = skill_joints(rig.profile, spec)
+            view = CameraSpec()
+            n = len(joints)
+            norm = ACTNormalisation(np.zeros(n, np.float32), np.ones(n, np.float32), np.zeros(n, np.float32),
+                                    np.ones(n, np.float32))
+            config = cpu_config(n, n)
+            loaded = LoadedACT(ACTPolicy(config).eval(), config, norm, skill, joints, joints, {}, Path("untrained"),
+                               (view,))
+            rig.backend.set_cameras((view,))
+            policy = ACTSkillPolicy(loaded, rig.profile)
+        outcome = run_skill(rig, skill, policy=policy, source=learned_source(scenario))
+        if outcome.summary is not None:
+            decide.extend(outcome.summary.decide_ms.tolist())
+            whole.extend(outcome.summary.tick_ms)
+    if not decide:
+        raise RuntimeError(f"bench --learned: no episode of {skill} could start")
+    return LearnedLoop(scenario.id, skill, trained, decide, whole)
+
+
+def bench_learned_command(args: argparse.Namespace) -> int:
+    """``rhino-bt bench --learned``: one 30 Hz tick with the intention model and an ACT leaf active.
+
+    Args:
+        args: ``json`` (a file for the figures, or None).
+
+    Returns:
+        0 (a MISS of the target does not change the exit status).
+    """
+    loop = measure_learned()
+    figures = loop.as_dict()
+    d, w = figures["decide_ms"], figures["tick_ms"]
+    assert isinstance(d, dict) and isinstance(w, dict)
+    verdict = "PASS" if d["p99"] <= TARGET_LEARNED_P99_MS else "MISS"
+    weights = "its trained checkpoint" if loop.trained else "untrained weights of the CPU size (the same cost)"
+    print(
+        f"rhino-bt bench --learned: {loop.scenario} {loop.skill} by ACT ({weights}) with the learned intention, "
+        f"{len(loop.decide_ms)} ticks\n"
+        f"  thinking (intention model + tree + ACT + filter): p50 {d['p50']:.2f} ms  p99 {d['p99']:.2f} ms  "
+        f"max {d['max']:.2f} ms  target p99 <= {TARGET_LEARNED_P99_MS:g} ms  {verdict}\n"
+        f"  whole tick (+ head camera rendering and physics): p50 {w['p50']:.2f} ms  p99 {w['p99']:.2f} ms  "
+        f"(the 30 Hz deadline: {DEADLINE_MS:.1f} ms)"
+    )
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
     return 0

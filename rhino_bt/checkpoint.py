@@ -32,6 +32,10 @@ CHECKPOINT_FORMAT = "1"
 """The version of this layout of tensors and metadata."""
 
 
+TRAINED_BY: dict[str, str] = {"intention": "rhino-bt train intention", "act": "rhino-bt train skills"}
+"""The command that makes a checkpoint of each kind (for the errors' hints)."""
+
+
 class CheckpointError(RhinoError):
     """A checkpoint that cannot be used: missing, unreadable, or of another kind."""
 
@@ -88,7 +92,8 @@ def load_checkpoint(path: Path, kind: str) -> Checkpoint:
             kind or format.
     """
     if not path.is_file():
-        raise CheckpointError(f"{path}: no such checkpoint; train it (rhino-bt train {kind}) or give another path")
+        raise CheckpointError(f"{path}: no such checkpoint; train it ({TRAINED_BY.get(kind, 'rhino-bt train')}) or "
+                              "give another path")
     try:
         tensors = load_file(str(path))
         with safe_open(str(path), framework="pt") as f:

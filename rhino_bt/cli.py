@@ -20,8 +20,8 @@ from pathlib import Path
 
 from rhino_bt import dsl
 from rhino_bt.backends.h1_dds import require_cyclonedds
-from rhino_bt.bench import bench_command, bench_dds_command, bench_sim_command
-from rhino_bt.datasets.format import SPLITS, TRAIN_PEOPLE_BELOW
+from rhino_bt.bench import bench_command, bench_dds_command, bench_learned_command, bench_sim_command
+from rhino_bt.datasets.format import SPLITS, TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW
 from rhino_bt.datasets.lerobot import export_lerobot
 from rhino_bt.dsl import validate_command
 from rhino_bt.errors import RhinoError, ScenarioError
@@ -30,10 +30,12 @@ from rhino_bt.eval.experts import eval_experts_command
 from rhino_bt.eval.intention import eval_intention_command, span
 from rhino_bt.eval.rig import POLICY_KINDS, SimOptions, run_sim
 from rhino_bt.eval.safety import eval_safety_command
+from rhino_bt.eval.skills import eval_skills_command
 from rhino_bt.eval.support import progress_bar, require_sim, resolve_scenario
 from rhino_bt.intent.model.configuration import TrainingConfig
 from rhino_bt.intent.source import INTENTION_SOURCES, default_intention
 from rhino_bt.learn.intention import train_intention
+from rhino_bt.learn.skills import SkillTrainingConfig, train_skills_command
 from rhino_bt.record.check import check_command, info_lines, plot_episode
 from rhino_bt.record.intention import record_intention_command
 from rhino_bt.record.motions import record_motions_command
@@ -103,6 +105,7 @@ examples:
   rhino-bt bench --json out.json # the same figures, saved
   rhino-bt bench --sim           # the simulation against real time, headless and with --video
   rhino-bt bench --dds           # LowCmd -> LowState round trip through sim-bridge on loopback
+  rhino-bt bench --learned       # one tick with the intention model and an ACT skill, vs 33.3 ms
 """
 
 
@@ -128,6 +131,12 @@ examples:
   rhino-bt eval demos --scenario dining --people 50-52 --perturb 0 --intention learned --jobs 2
       the dining demo with the learned intention model on layouts 0..2 and held-out people
       50..52 (--intention oracle: the script's intentions, for comparison)
+  rhino-bt eval skills --scenario dining --layouts 20 --people 50-59
+      every manipulation skill's ACT on 20 held-out layouts (1000..1019) with held-out people in
+      turn, beside the experts on the same episodes: success by the simulation's check, mean
+      time, early stops of the success head; runs/eval_skills_dining.json
+  rhino-bt eval skills --scenario dining --skill pick_can --policies learned --ood
+      one skill, the learned policy only, out of distribution
   rhino-bt eval intention --scenario dining --people 50-59 --jobs 2
       the intention models (the scenario's, its ablation without the human details, the
       one-frame baseline) on ten held-out simulated people, recorded now (2 minutes each):
@@ -281,34 +290,50 @@ examples:
       a piece of at most about 110 minutes; the same command goes on from the last epoch
   torchrun --nproc-per-node 4 -m rhino_bt.cli train intention --data d --out m.safetensors --device cuda
       the same training on 4 GPUs (each process its share of every batch)
-the progress bar goes to stderr; docs/intention.md has the data, the model and the results.
+  rhino-bt train skills --scenario dining --data data/dining_skills
+      an ACT policy for every manipulation skill (and reverse) of the scenario, each into the file
+      its policy: {type: act, checkpoint: ...} names, one after the other
+  rhino-bt train skills --scenario dining --skill pick_can --data data/dining_skills --max-minutes 110
+      one skill, in a piece of about 110 minutes; the same command goes on
+  rhino-bt train skills --scenario dining --skill pick_can --data d --size paper --device cuda
+      the paper's size (ResNet-18, width 512, 4 + 7 layers), for a GPU
+the progress bar goes to stderr; docs/intention.md and docs/skills.md have the data, the models and
+the results.
 """
 
 
 def _add_train(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "train",
-        help="train a learned part from a recorded dataset (intention: the intention transformer)",
+        help="train a learned part from a recorded dataset (intention: the intention transformer; skills: ACT)",
         description="Train a learned part of RHINO from a dataset that rhino-bt record made. Every epoch ends "
         "with a validation score, a resume file and the training curve; the same command again goes on from "
         "the last whole epoch.",
         epilog=_TRAIN_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("what", choices=("intention",), help="intention = the intention transformer")
+    p.add_argument("what", choices=("intention", "skills"),
+                   help="intention = the intention transformer; skills = the ACT policies of a scenario's skills")
     p.add_argument("--data", type=Path, required=True, metavar="DIR", help="the recorded dataset")
-    p.add_argument("--out", type=Path, required=True, metavar="FILE", help="the model file (.safetensors)")
+    p.add_argument("--out", type=Path, metavar="FILE", help="intention: the model file (.safetensors)")
+    p.add_argument("--scenario", metavar="S", help="skills: the scenario (dining, office or a file)")
+    p.add_argument("--skill", action="append", default=[], metavar="K",
+                   help="skills: train this skill only (repeatable; default: every ACT skill of the scenario)")
+    p.add_argument("--size", choices=("cpu", "paper"), default="cpu",
+                   help="skills: cpu = a small CNN and width 256, within the 30 Hz tick on 2 cores; paper = the "
+                   "paper's ResNet-18 and width 512, for a GPU (default: cpu)")
     p.add_argument(
         "--variant", choices=("full", "no_details", "last_frame"), default="full",
         help="full = the paper's model; no_details = without the human details (the paper's ablation); "
         "last_frame = the current frame alone through an MLP (a baseline) (default: full)",
     )
-    p.add_argument("--epochs", type=int, default=None, metavar="N", help="epochs (default: 6)")
-    p.add_argument("--batch-size", type=int, default=None, metavar="N", help="windows per step (default: 256)")
-    p.add_argument("--lr", type=float, default=None, help="peak learning rate (default: 1e-3)")
+    p.add_argument("--epochs", type=int, default=None, metavar="N", help="epochs (default: 6; skills: 20)")
+    p.add_argument("--batch-size", type=int, default=None, metavar="N",
+                   help="samples per step (default: 256; skills: 32)")
+    p.add_argument("--lr", type=float, default=None, help="peak learning rate (default: 1e-3; skills: 1e-4)")
     p.add_argument(
         "--stride", type=int, default=None, metavar="K",
-        help="one training window every K frames per epoch, from a random offset (default: 4)",
+        help="one training sample every K frames per epoch, from a random offset (default: 4; skills: 2)",
     )
     p.add_argument("--seed", type=int, default=0, help="initialisation, shuffles and dropout (default: 0)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where to train (default: cpu)")
@@ -326,6 +351,16 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if value <= 0:
             print(f"rhino-bt train: --{key.replace('_', '-')} must be positive, got {value}", file=sys.stderr)
             return 2
+    if args.what == "skills":
+        if args.scenario is None:
+            print("rhino-bt train skills: give --scenario (dining, office or a scenario file)", file=sys.stderr)
+            return 2
+        return train_skills_command(args.scenario, args.data, skills=args.skill, size=args.size,
+                                    training=replace(SkillTrainingConfig(seed=args.seed), **changes),
+                                    device=args.device, threads=args.threads, max_minutes=args.max_minutes)
+    if args.out is None:
+        print("rhino-bt train intention: give --out FILE (.safetensors)", file=sys.stderr)
+        return 2
     training = replace(TrainingConfig(seed=args.seed), **changes)
     history = train_intention(args.data, args.out, variant=args.variant, training=training, device=args.device,
                               threads=args.threads, max_minutes=args.max_minutes)
@@ -436,8 +471,9 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "what",
-        choices=("experts", "safety", "demos", "intention"),
-        help="what to evaluate: experts = the manipulation experts; safety = the guard against hand intrusions; "
+        choices=("experts", "skills", "safety", "demos", "intention"),
+        help="what to evaluate: experts = the manipulation experts; skills = the learned skills (ACT) beside "
+        "the experts on held-out layouts and people; safety = the guard against hand intrusions; "
         "demos = a demo script's --check over layouts, people and perturbation seeds; intention = the learned "
         "intention models (mAP, per-class AP, confusion matrix, per-tick cost)",
     )
@@ -447,6 +483,15 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "scenarios/scripts/NAME_demo.yaml)",
     )
     p.add_argument("--script", metavar="FILE", help="demos: the script to check (default: the scenario's demo)")
+    p.add_argument(
+        "--policies", action="append", choices=("learned", "experts"), metavar="KIND",
+        help="skills: learned (the scenario's ACT checkpoints) or experts; repeat for columns side by side "
+        "(default: learned, then experts)",
+    )
+    p.add_argument(
+        "--layout-offset", type=int, default=None, metavar="X",
+        help="skills: the first layout seed (default: 1000, the first never recorded for training)",
+    )
     p.add_argument(
         "--layouts", type=int, metavar="N",
         help="table layouts, seeds 0..N-1 (default: 40 per skill for experts, 3 for demos)",
@@ -579,9 +624,12 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sim.add_argument("--video", metavar="FILE.mp4", help="write a video: head camera and third person, 30 fps")
     sim.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (needs a display)")
     sim.add_argument(
-        "--policies", choices=POLICY_KINDS, default="experts",
-        help="experts: the scripted experts, grasping through the physics (default); standin: reach "
-        "toward the object and back, timed, nothing grasped",
+        "--policies", choices=POLICY_KINDS, default=None,
+        help="experts: the scripted experts, grasping through the physics (the default with --sim); learned: the "
+        "scenario's own policies (ACT from each skill's checkpoint; the experts where a skill has no "
+        "learned model yet); standin: reach toward the object and back, timed, nothing grasped. With --robot h1: "
+        "standin (the default: the timed stand-ins) or learned (ACT from the head camera's rt/rhino/head_camera, "
+        "e.g. sim-bridge --camera; the stand-ins for the other skills)",
     )
     robot = p.add_argument_group("the robot over DDS (--robot h1; needs pip install '.[h1]')")
     robot.add_argument("--iface", metavar="NAME", help="the network interface the robot is on (lo: sim-bridge)")
@@ -615,6 +663,11 @@ def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument(
         "--dds", action="store_true",
         help="instead: the LowCmd -> LowState round trip through sim-bridge on loopback (needs '.[h1]')",
+    )
+    p.add_argument(
+        "--learned", action="store_true",
+        help="instead: one 30 Hz tick with the learned intention and an ACT skill active (dining pick_can), "
+        "physics and rendering apart, against the deadline",
     )
     p.set_defaults(handler=_cmd_bench)
 
@@ -660,6 +713,12 @@ def _add_sim_bridge(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--layout", type=int, default=0, metavar="N", help="seed of the table layout (default: 0)")
     p.add_argument("--person", type=int, metavar="N", help="seed of the simulated person (default: the script's)")
     p.add_argument("--seconds", type=float, metavar="S", help="stop after S seconds (default: run until stopped)")
+    p.add_argument(
+        "--camera", action="store_true",
+        help="also render the head camera's view (120 x 160, what the skill policies train on) and publish it on "
+        "rt/rhino/head_camera at about 30 Hz, for tick --robot h1 --policies learned; rendering takes 9-15 ms of "
+        "the physics loop a frame on 2 cores, more under load (off by default; needs OpenGL: MUJOCO_GL=egl headless)",
+    )
     p.set_defaults(handler=_cmd_sim_bridge)
 
 
@@ -679,10 +738,11 @@ def _cmd_sim_bridge(args: argparse.Namespace) -> int:
             print(f"rhino-bt sim-bridge: {source} plays the {scenario.world} world, not {world}", file=sys.stderr)
             return 2
     require_cyclonedds("sim-bridge")
-    from rhino_bt.backends.h1_dds.sim_bridge import make_bridge, serve  # needs cyclonedds (the h1 extra)
+    from rhino_bt.backends.h1_dds.sim_bridge import HEAD_VIEWS, make_bridge, serve  # needs cyclonedds (the h1 extra)
 
     bridge = make_bridge(
-        world, domain=args.domain, iface=args.iface, script=script, layout=args.layout, person_seed=args.person
+        world, domain=args.domain, iface=args.iface, script=script, layout=args.layout, person_seed=args.person,
+        camera=HEAD_VIEWS if args.camera else (),
     )
     print(f"sim-bridge: {world} world on DDS domain {args.domain}, interface {args.iface}", flush=True)
     stats = serve(bridge, args.seconds)
@@ -726,6 +786,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.dds:
         require_cyclonedds("bench --dds")
         return bench_dds_command(args)
+    if args.learned:
+        return bench_learned_command(args)
     status: int = bench_sim_command(args) if args.sim else bench_command(args)
     return status
 
@@ -753,6 +815,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     if args.what == "intention":
         return _cmd_eval_intention(args)
+    if args.what == "skills":
+        return _cmd_eval_skills(args, perturbs[0])
     layouts = 40 if args.layouts is None else args.layouts
     people_seeds = [0] if args.people is None else args.people
     if people_seeds != list(range(len(people_seeds))):
@@ -771,6 +835,19 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         json_path=args.json,
         skills=args.skill,
         perturb=perturbs[0],
+    )
+
+
+def _cmd_eval_skills(args: argparse.Namespace, perturb: int) -> int:
+    layouts = 20 if args.layouts is None else args.layouts
+    people = list(range(TRAIN_PEOPLE_BELOW, TRAIN_PEOPLE_BELOW + 10)) if args.people is None else args.people
+    if layouts < 1 or not people:
+        print("rhino-bt eval skills: --layouts and --people must be at least 1", file=sys.stderr)
+        return 2
+    return eval_skills_command(
+        args.scenario, policies=args.policies or ("learned", "experts"), layouts=layouts,
+        layout_offset=TRAIN_LAYOUTS_BELOW if args.layout_offset is None else args.layout_offset, people=people,
+        ood=args.ood, skills=args.skill, perturb=perturb or 1, json_path=args.json,
     )
 
 
@@ -866,16 +943,20 @@ def _cmd_tick(args: argparse.Namespace) -> int:
     if args.sim:
         options = SimOptions(
             layout=args.layout, person=args.person, ood=args.ood, video=args.video,
-            realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies,
+            realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies or "experts",
             perturb=args.perturb, exact_perception=args.exact_perception, intention=args.intention,
         )
         summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
         if args.video and not args.quiet:
             print(f"video: {args.video}")
     elif args.robot:
+        if args.policies == "experts":
+            print("rhino-bt tick: --policies experts needs --sim (the scripted experts read the simulated world); "
+                  "with --robot h1 use standin (the default) or learned (docs/robot.md)", file=sys.stderr)
+            return 2
         try:
             summary = run_h1(script, domain=args.domain, iface=args.iface, seconds=args.seconds, log_path=args.log,
-                             intention=args.intention)
+                             intention=args.intention, policies=args.policies or "standin")
         except KeyboardInterrupt:
             print("rhino-bt tick: stopped by Ctrl-C: the arms were held, then released to damping", file=sys.stderr)
             return 130

@@ -36,7 +36,7 @@ skills:
     on_interrupt: reverse         # put the half-picked can back down
     timeout_s: 15
     nominal_s: 5.31
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_can.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_can.safetensors}
 
   place_can:
     kind: manipulation
@@ -47,7 +47,7 @@ skills:
     on_interrupt: reverse         # grasp the can again
     timeout_s: 15
     nominal_s: 4.10
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/place_can.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/place_can.safetensors}
 
   get_plate_from_human:
     kind: manipulation
@@ -61,7 +61,7 @@ skills:
     resolvable: false
     timeout_s: 15
     nominal_s: 4.86
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/get_plate_from_human.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/get_plate_from_human.safetensors}
 
   place_plate_to_stack:
     kind: manipulation
@@ -74,7 +74,7 @@ skills:
     on_interrupt: return_to_start
     timeout_s: 15
     nominal_s: 8.19
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/place_plate_to_stack.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/place_plate_to_stack.safetensors}
 
   pick_plate_from_table:
     kind: manipulation
@@ -86,7 +86,7 @@ skills:
     on_interrupt: return_to_start
     timeout_s: 15
     nominal_s: 10.75
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_plate_from_table.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_plate_from_table.safetensors}
 
   handover_plate:
     kind: manipulation
@@ -101,7 +101,7 @@ skills:
     resolvable: false
     timeout_s: 15
     nominal_s: 5.79
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/handover_plate.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/handover_plate.safetensors}
 
   pick_sponge:
     kind: manipulation
@@ -112,7 +112,7 @@ skills:
     on_interrupt: reverse         # put the sponge back
     timeout_s: 15
     nominal_s: 8.19
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_sponge.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_sponge.safetensors}
 
   brush_with_sponge:
     kind: manipulation
@@ -129,7 +129,7 @@ skills:
     # (`finish` would ignore the human for up to 10 s.)
     on_interrupt: return_to_start
     nominal_s: 10.02
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/brush_with_sponge.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/brush_with_sponge.safetensors}
 
   place_sponge:
     kind: manipulation
@@ -140,7 +140,7 @@ skills:
     on_interrupt: reverse         # grasp the sponge again
     timeout_s: 15
     nominal_s: 5.57
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/place_sponge.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/place_sponge.safetensors}
 
   pick_tissue:
     kind: manipulation
@@ -157,7 +157,7 @@ skills:
     on_interrupt: finish
     timeout_s: 15
     nominal_s: 9.43
-    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_tissue.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/dining/pick_tissue.safetensors}
 
   # ------------------------------------------------------------ expressive motions (diffusion)
   # A motion mirrors the human's ongoing gesture: it runs until another intention (idle

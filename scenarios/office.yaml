@@ -37,7 +37,7 @@ skills:
     resolvable: false
     timeout_s: 15
     nominal_s: 7.50
-    policy: {type: act, checkpoint: ../models/checkpoints/office/settle_cap.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/settle_cap.safetensors}
 
   handover_cap:
     kind: manipulation
@@ -55,7 +55,7 @@ skills:
     resolvable: false
     timeout_s: 15
     nominal_s: 8.64
-    policy: {type: act, checkpoint: ../models/checkpoints/office/handover_cap.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/handover_cap.safetensors}
 
   pick_book:
     kind: manipulation
@@ -70,7 +70,7 @@ skills:
     on_interrupt: finish
     timeout_s: 15
     nominal_s: 10.81
-    policy: {type: act, checkpoint: ../models/checkpoints/office/pick_book.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/pick_book.safetensors}
 
   pick_stamp:
     kind: manipulation
@@ -81,7 +81,7 @@ skills:
     on_interrupt: reverse         # put the stamp back
     timeout_s: 15
     nominal_s: 4.80
-    policy: {type: act, checkpoint: ../models/checkpoints/office/pick_stamp.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/pick_stamp.safetensors}
 
   stamp_paper:
     kind: manipulation
@@ -93,7 +93,7 @@ skills:
     on_interrupt: return_to_start
     timeout_s: 10
     nominal_s: 5.64
-    policy: {type: act, checkpoint: ../models/checkpoints/office/stamp_paper.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/stamp_paper.safetensors}
 
   place_stamp:
     kind: manipulation
@@ -104,7 +104,7 @@ skills:
     on_interrupt: reverse         # grasp the stamp again
     timeout_s: 15
     nominal_s: 4.74
-    policy: {type: act, checkpoint: ../models/checkpoints/office/place_stamp.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/place_stamp.safetensors}
 
   # The lamp. One learned motion, toggle_lamp, presses the lamp's switch: the same motion
   # turns it off and on, so its effect is `toggle` (on <-> off). Which way the human wants it
@@ -120,7 +120,7 @@ skills:
     on_interrupt: return_to_start
     timeout_s: 15
     nominal_s: 5.06
-    policy: {type: act, checkpoint: ../models/checkpoints/office/toggle_lamp.pt}
+    policy: {type: act, checkpoint: ../models/checkpoints/office/toggle_lamp.safetensors}
 
   # ------------------------------------------------------------ expressive motions (diffusion)
   # No cheers here: it needs the can, which the office does not have, and the office has no

@@ -21,7 +21,7 @@ SEPARATORS = {"&&", "||", ";", "|"}
 INPUTS = ("files", "target", "script", "scenario")
 """The parsed arguments that name files to read (outputs such as --log and -o are not checked)."""
 OUTPUTS = {"-o", "--output", "--log", "--json"}
-NAMED_SCENARIOS = {"eval", "sim-bridge", "record"}
+NAMED_SCENARIOS = {"eval", "sim-bridge", "record", "train"}
 """Commands whose --scenario may be a name of scenarios/."""
 
 

@@ -5,15 +5,20 @@ layouts and one out-of-distribution layout."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from conftest import EXPERT_PERTURBATION
 
 from rhino_bt.eval.episode import prerequisites, run_episode
 from rhino_bt.eval.support import resolve_scenario
+from rhino_bt.policies.base import Policy
 from rhino_bt.policies.experts import office as O
 from rhino_bt.policies.sim_skills import SKILLS
+from rhino_bt.robots.h1 import KEY_POINT_NAMES
 from rhino_bt.scenario import TakeEvent
-from rhino_bt.sim.world import build_world
+from rhino_bt.sim.human import LeaderHuman
+from rhino_bt.sim.perception import HAND_POINT_SITES
+from rhino_bt.sim.world import World, build_world
 
 HANDOVER = ("settle_cap", "handover_cap")
 """The office hand-over skills whose expert works (with the human's part of their records)."""
@@ -43,15 +48,24 @@ def test_human_scripts_are_valid_for_the_scenario() -> None:
 
 
 @pytest.mark.parametrize(("skill", "seed", "ood"), CASES)
-def test_office_handover_expert_succeeds(skill: str, seed: int, ood: bool) -> None:
-    # the expert's own moves, the person perceived exactly: at the cap's grasp the robot's wrist
-    # passes 10 to 12 cm from the person's thumb, and the tracker's centimetres of error bring the
-    # guard's 10 cm in reach (docs/perception.md, "What it does to the hand-overs")
+def test_office_handover_expert_succeeds_through_the_tracker_with_room(skill: str, seed: int, ood: bool) -> None:
+    # the person holds the cap by its brim, the crown held out: the robot's arm stays well
+    # outside the guard's 0.10 m of the person's hand (held on the palm, it came within 0.105 m,
+    # and the tracker's centimetres of error paused the take for seconds)
+    closest = [np.inf]
+
+    def measure(world: World, human: LeaderHuman, policy: Policy) -> None:
+        d = world.data
+        robot = np.array([d.site(name).xpos for name in KEY_POINT_NAMES])
+        hand = np.array([d.site(name).xpos for name in HAND_POINT_SITES])
+        closest[0] = min(closest[0], float(np.linalg.norm(robot[:, None] - hand[None], axis=-1).min()))
+
     result = run_episode(
         "office", skill, layout_seed=seed, person_seed=seed if ood else seed % 4, ood=ood, perturb=EXPERT_PERTURBATION,
-        tracking=None,
+        on_step=measure,
     )
     assert result.prepared
     assert result.success, result
     assert not result.timed_out
     assert 1.0 <= result.time_s < 15.0
+    assert closest[0] > 0.13  # the true distance, 3 cm and more beyond the guard's: room for the tracker

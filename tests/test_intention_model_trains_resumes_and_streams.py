@@ -20,7 +20,7 @@ from rhino_bt.intent.model.configuration import InputLayout
 from rhino_bt.intent.model.frames import IntentionFrames
 from rhino_bt.intent.model.predict import predict_windows
 from rhino_bt.intent.model.storage import load_model
-from rhino_bt.learn.intention import curve_path, resume_path
+from rhino_bt.learn.run import curve_path, resume_path
 from rhino_bt.signals import NO_IMAGES, HumanObservation, Observation, RobotState
 from rhino_bt.sim.perception import features_of_vector
 
@@ -41,7 +41,9 @@ def _train(recording: Path, out: Path, *extra: str) -> int:
                  "--batch-size", "64", "--threads", "1", *extra])
 
 
-def test_training_writes_a_checkpoint_its_curve_and_goes_on_after_a_stop(recording: Path, tmp_path: Path) -> None:
+def test_training_writes_a_checkpoint_its_curve_and_goes_on_after_a_stop(
+    recording: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "m.safetensors"
     assert _train(recording, out, "--epochs", "2", "--max-minutes", "0") == 0  # stops after epoch 1
     first = load_checkpoint(resume_path(out), "intention-training").document("history")
@@ -57,6 +59,13 @@ def test_training_writes_a_checkpoint_its_curve_and_goes_on_after_a_stop(recordi
     assert 0.0 <= max(h["val_map"] for h in history) <= 1.0
     # another configuration into the same file is refused, naming what differs
     assert _train(recording, out, "--epochs", "3") == 2
+    assert "another training" in capsys.readouterr().err
+    # and so is another recording: a finished run is not taken for a run on new data
+    other = tmp_path / "other"
+    assert main(["record", "intention", "--scenario", "dining", "--people", "3,45", "--minutes", "1", "--seed", "9",
+                 "--out", str(other)]) == 0
+    assert _train(other, out, "--epochs", "2") == 2
+    assert "another data" in capsys.readouterr().err
 
 
 def test_the_streaming_source_gives_the_windows_probabilities(recording: Path, tmp_path: Path) -> None:

@@ -21,7 +21,12 @@ def test_a_minute_of_a_person_shows_many_intentions_labelled_per_frame(tmp_path:
         meta = episode.meta
         labels, valid = episode["label"], episode["observation.human.valid"]
         occupancy, features = episode["observation.occupancy"], episode["observation.human.features"]
+        state = episode["observation.state"]
     assert meta.frames == 1800  # one minute at 30 Hz
+    head = [meta.joint_names.index(name) for name in ("head_yaw_joint", "head_pitch_joint")]
+    arms = [k for k in range(len(meta.joint_names)) if k not in head]
+    assert np.ptp(state[:, arms], axis=0).max() == 0.0  # the arms stand at the idle pose
+    assert np.ptp(state[:, head[0]]) > 0.5 and state[:, head[1]].min() < 0.5  # the head looks about, up to the face
     shown = {meta.classes[i] for i in np.unique(labels)}
     assert "idle" in shown and len(shown) >= 6  # idle and many gestures in one minute
     assert 0.9 < float(valid.mean()) < 1.0  # the tracker drops a few frames

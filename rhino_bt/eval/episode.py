@@ -37,6 +37,7 @@ from rhino_bt.policies.experts.base import ScriptedExpert
 from rhino_bt.policies.sim_skills import SKILLS, HumanPart
 from rhino_bt.runtime.loop import TickFrame, TickObserver
 from rhino_bt.runtime.session import script_for
+from rhino_bt.runtime.summary import RunSummary
 from rhino_bt.scenario import Scenario, SkillResult, TimelineEvent
 from rhino_bt.sim.human import LeaderHuman
 from rhino_bt.sim.success import SkillStart
@@ -60,6 +61,7 @@ class SkillOutcome:
         timed_out: the run ended by its timeout or by the episode's limit.
         t0: the world's time when the skill started (its human part's zero).
         policy: the policy that ran it.
+        summary: the tick loop's summary of the skill's ticks (their timings).
     """
 
     skill: str
@@ -70,6 +72,7 @@ class SkillOutcome:
     timed_out: bool
     t0: float
     policy: Policy
+    summary: RunSummary | None = None
 
     @property
     def reactions(self) -> tuple[tuple[float, str, str], ...]:
@@ -159,7 +162,7 @@ def run_skill(
         runs = frame.tree.planner.runs
         return bool(runs) and runs[-1].result is not None
 
-    rig.loop(tree, source, observers=observers).run(limit, until=ended)
+    summary = rig.loop(tree, source, observers=observers).run(limit, until=ended)
     run = tree.planner.runs[-1] if tree.planner.runs else None
     result = run.result if run is not None else None
     record = SKILLS.get(skill)
@@ -173,6 +176,7 @@ def run_skill(
         result is None or result is SkillResult.TIMEOUT,
         t0,
         policy,
+        summary,
     )
 
 
@@ -209,6 +213,8 @@ class EpisodeResult:
         prepared: the start state was reached (False: a prerequisite failed; not run).
         reactions: the expert's reaction log (sim times, ``start`` / ``end``).
         t0: the sim time at which the skill started (the timeline's zero).
+        signalled: the policy's own progress ended the run in success (ACT's success head, an
+            expert's phases), whether the success check then held or not.
     """
 
     skill: str
@@ -219,6 +225,7 @@ class EpisodeResult:
     prepared: bool = True
     reactions: tuple[tuple[float, str, str], ...] = ()
     t0: float = 0.0
+    signalled: bool = False
 
 
 def run_episode(
@@ -233,8 +240,10 @@ def run_episode(
     on_step: Callable[[World, LeaderHuman, Policy], None] | None = None,
     perturb: int = 0,
     tracking: TrackingNoise | None = DEFAULT_TRACKING,
+    policies: str = "experts",
 ) -> EpisodeResult:
-    """One episode of ``skill_name`` driven by its expert (module docstring).
+    """One episode of ``skill_name`` driven by its expert (module docstring), or by another
+    of the rig's policies (``policies``: ``learned`` for the scenario's own).
 
     Args:
         scenario: the scenario, its name (``dining``) or its file.
@@ -250,6 +259,8 @@ def run_episode(
             before the physics runs it (for tests and logs); not on its prerequisites' ticks.
         perturb: the perturbation seed (:mod:`rhino_bt.sim.perturb`; 0: none).
         tracking: the perception's errors (:mod:`rhino_bt.sim.tracking`); None: exact.
+        policies: the rig's policy factory that runs the skill (:meth:`SimRig.policies`); its
+            prerequisites are always brought about by the experts.
 
     Returns:
         The episode's result.
@@ -259,13 +270,14 @@ def run_episode(
     if not prepare_start(rig, skill_name):
         return EpisodeResult(skill_name, False, 0.0, 0.0, False, prepared=False)
     start_skill(rig, skill_name, timeline)
-    policy = rig.policies().policy_for(sc.skills[skill_name])
+    policy = rig.policies(policies, learned=(skill_name,)).policy_for(sc.skills[skill_name])
     watch: list[TickObserver] = []
     if on_step is not None:
         expert = unwrapped(policy)
         watch.append(lambda frame: on_step(rig.world, rig.human, expert))
     outcome = run_skill(rig, skill_name, max_s=max_s, observers=watch, policy=policy)
+    signalled = outcome.run is not None and outcome.run.result is SkillResult.SUCCESS
     return EpisodeResult(
         skill_name, outcome.success, outcome.time_s, outcome.progress, outcome.timed_out, True,
-        outcome.reactions, outcome.t0,
+        outcome.reactions, outcome.t0, signalled,
     )

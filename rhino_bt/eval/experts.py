@@ -24,7 +24,8 @@ from rhino_bt.scenario import Scenario, SkillKind
 
 
 class EpisodeOutcome(Protocol):
-    """What the evaluation needs of an episode's result."""
+    """What the evaluation needs of an episode's result (one may also say ``signalled``: its
+    policy's own success signal ended it, :class:`~rhino_bt.eval.episode.EpisodeResult`)."""
 
     @property
     def success(self) -> bool: ...
@@ -49,11 +50,18 @@ class SkillRow:
     n: int
     successes: int
     mean_time_s: float | None
+    early_stops: int = 0
+    """Episodes the policy's success signal ended while the skill had not succeeded."""
 
     @property
     def rate(self) -> float:
         """Success rate in [0, 1]."""
         return self.successes / self.n if self.n else 0.0
+
+    @property
+    def early_stop_rate(self) -> float:
+        """The share of episodes ended early by the policy's success signal."""
+        return self.early_stops / self.n if self.n else 0.0
 
     def as_dict(self) -> dict[str, object]:
         """JSON form."""
@@ -63,6 +71,7 @@ class SkillRow:
             "successes": self.successes,
             "success_rate": self.rate,
             "mean_time_s": self.mean_time_s,
+            "early_stops": self.early_stops,
         }
 
 
@@ -81,6 +90,7 @@ def evaluate(
     skills: Sequence[str] | None = None,
     progress: Callable[[int, int, str], None] | None = None,
     perturb: int = 0,
+    seeds: Sequence[tuple[int, int]] | None = None,
 ) -> list[SkillRow]:
     """Run every (skill, layout, person) episode and sum up per skill.
 
@@ -93,28 +103,32 @@ def evaluate(
         skills: the skills to run (default: every manipulation skill).
         progress: called (done, total, label) after each episode.
         perturb: the perturbation seed of every episode (:mod:`rhino_bt.sim.perturb`; 0: none).
+        seeds: the (layout, person) seeds of each skill's episodes, in place of every layout
+            with every person.
 
     Returns:
         One row per skill, in order.
     """
     names = list(skills) if skills is not None else manipulation_skills(scenario)
-    total = len(names) * layouts * people
+    pairs = list(seeds) if seeds is not None else [(lo, pe) for lo in range(layouts) for pe in range(people)]
+    total = len(names) * len(pairs)
     done = 0
     rows = []
     for name in names:
         times: list[float] = []
-        ok = 0
-        for layout in range(layouts):
-            for person in range(people):
-                result = episode(scenario, name, layout_seed=layout, person_seed=person, ood=ood, perturb=perturb)
-                if result.success:
-                    ok += 1
-                    times.append(float(result.time_s))
-                done += 1
-                if progress is not None:
-                    progress(done, total, name)
+        ok = early = 0
+        for layout, person in pairs:
+            result = episode(scenario, name, layout_seed=layout, person_seed=person, ood=ood, perturb=perturb)
+            if result.success:
+                ok += 1
+                times.append(float(result.time_s))
+            elif getattr(result, "signalled", False):
+                early += 1
+            done += 1
+            if progress is not None:
+                progress(done, total, name)
         mean = sum(times) / len(times) if times else None
-        rows.append(SkillRow(name, layouts * people, ok, mean))
+        rows.append(SkillRow(name, len(pairs), ok, mean, early))
     return rows
 
 

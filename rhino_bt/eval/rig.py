@@ -41,6 +41,7 @@ from rhino_bt.intent.source import IntentionSource, intention_source
 from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.base import Policy, PolicyFactory, ReturnPolicy
 from rhino_bt.policies.experts import ExpertPolicies
+from rhino_bt.policies.learned import LearnedPolicies
 from rhino_bt.policies.sim_standin import SimStandInPolicies
 from rhino_bt.policies.standin import ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
@@ -60,7 +61,7 @@ from rhino_bt.sim.tracking import DEFAULT_TRACKING, TrackedHuman, TrackingNoise
 from rhino_bt.sim.video import Overlay, VideoRecorder
 from rhino_bt.sim.world import World, build_world
 
-POLICY_KINDS: tuple[str, ...] = ("experts", "standin")
+POLICY_KINDS: tuple[str, ...] = ("experts", "standin", "learned")
 """The policy factories a simulated run can use (``--policies``)."""
 
 
@@ -118,12 +119,24 @@ class SimRig:
         self.sensor.human = self.human
         return self.human
 
-    def policies(self, kind: str = "experts") -> PolicyFactory:
-        """The run's policy factory: ``experts`` or ``standin`` (:data:`POLICY_KINDS`).
+    def policies(self, kind: str = "experts", learned: Sequence[str] | None = None) -> PolicyFactory:
+        """The run's policy factory: ``experts``, ``standin`` or ``learned`` (:data:`POLICY_KINDS`).
+
+        ``learned`` builds each skill's policy from the scenario's ``policy:`` entry (ACT from its
+        checkpoint; the experts for the types without a learned model yet) and switches the
+        backend's camera views to those the learned policies read. ``learned`` limits that to
+        some skills (an evaluation of one skill needs only its checkpoint).
 
         Raises:
             ValueError: for another kind.
+            rhino_bt.errors.ScenarioError: for a learned policy's checkpoint that cannot be used.
         """
+        if kind == "learned":
+            factory = LearnedPolicies(self.scenario, self.profile, self.policies("experts"), only=learned)
+            views = factory.views()
+            if views:
+                self.backend.set_cameras(views)
+            return factory
         if kind == "experts":
             experts = ExpertPolicies(self.world, self.kinematics, self.profile, self.human, self.outcomes)
             return SuccessChecked(experts, self.world)
@@ -318,7 +331,7 @@ def run_sim(
     opts = options or SimOptions()
     require_sim(
         script.scenario, "tick --sim", source=script.source, timeline=script.timeline,
-        experts=opts.policies == "experts",
+        experts=opts.policies in ("experts", "learned"),
         instead="--dry in place of --sim runs it with timed stand-ins, no physics",
     )
     scenario = script.scenario

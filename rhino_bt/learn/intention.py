@@ -19,11 +19,10 @@ the CPU, NCCL on GPUs) and the first one scores, saves and draws.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -32,9 +31,7 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from rhino_bt.checkpoint import load_checkpoint, optimizer_state, restore_optimizer, save_checkpoint
 from rhino_bt.datasets.format import Manifest
-from rhino_bt.errors import RhinoError
 from rhino_bt.eval.metrics import mean_ap, per_class_ap
 from rhino_bt.eval.plots import draw_curves
 from rhino_bt.intent.model.configuration import TrainingConfig, default_config
@@ -43,60 +40,22 @@ from rhino_bt.intent.model.frames import IntentionFrames
 from rhino_bt.intent.model.modeling import IntentionModel, build_model
 from rhino_bt.intent.model.predict import predict_windows
 from rhino_bt.intent.model.storage import save_model
+from rhino_bt.learn.run import (
+    Distributed,
+    cosine_lr,
+    curve_path,
+    data_digest,
+    load_resume,
+    out_of_time,
+    resume_path,
+    save_resume,
+    training_device,
+)
 
 RESUME_KIND = "intention-training"
 """The checkpoint kind of a resume file."""
 VALIDATION_STRIDE = 3
 """Validation scores every third window (neighbouring windows are nearly the same)."""
-
-
-def resume_path(out: Path) -> Path:
-    """The resume file of a model file."""
-    return out.with_name(out.name.removesuffix(".safetensors") + ".resume.safetensors")
-
-
-def curve_path(out: Path) -> Path:
-    """The training-curve PNG of a model file."""
-    return out.with_name(out.name.removesuffix(".safetensors") + ".curve.png")
-
-
-@dataclass
-class Distributed:
-    """This process's place in a ``torchrun`` job (one process alone: rank 0 of 1)."""
-
-    rank: int = 0
-    world: int = 1
-    local_rank: int = 0
-
-    @classmethod
-    def from_environment(cls) -> Distributed:
-        """Read torchrun's ``RANK``, ``WORLD_SIZE`` and ``LOCAL_RANK``."""
-        return cls(int(os.environ.get("RANK", 0)), int(os.environ.get("WORLD_SIZE", 1)),
-                   int(os.environ.get("LOCAL_RANK", 0)))
-
-    @property
-    def main(self) -> bool:
-        """Whether this process scores, saves and reports."""
-        return self.rank == 0
-
-
-def learning_rate(step: int, total: int, training: TrainingConfig) -> float:
-    """Linear warm-up, then cosine decay to a tenth of the peak."""
-    if step < training.warmup_steps:
-        return training.lr * (step + 1) / training.warmup_steps
-    progress = min(1.0, (step - training.warmup_steps) / max(1, total - training.warmup_steps))
-    return training.lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * progress)))
-
-
-def _device(name: str, dist: Distributed) -> torch.device:
-    if name == "cuda":
-        if not torch.cuda.is_available():
-            raise RhinoError("train intention --device cuda: no CUDA device here (this torch is "
-                             f"{torch.__version__}); use --device cpu")
-        return torch.device("cuda", dist.local_rank)
-    if name != "cpu":
-        raise RhinoError(f"train intention --device {name}: expected cpu or cuda")
-    return torch.device("cpu")
 
 
 def _score(model: IntentionModel, frames: IntentionFrames, body: torch.Tensor, details: torch.Tensor
@@ -143,9 +102,8 @@ def train_intention(
     dist = Distributed.from_environment()
     if threads:
         torch.set_num_threads(threads)
-    dev = _device(device, dist)
-    if dist.world > 1:
-        torch.distributed.init_process_group("nccl" if dev.type == "cuda" else "gloo")
+    dev = training_device(device, dist, "train intention")
+    dist.start(dev)
     started = time.monotonic()
 
     train = IntentionFrames.load(data, ("train",))
@@ -157,23 +115,14 @@ def train_intention(
     optimizer = torch.optim.AdamW(model.parameters(), lr=training.lr, weight_decay=training.weight_decay)
     history: list[dict[str, float]] = []
     resume = resume_path(out)
-    identity = {"config": config.to_json(), "training": training.to_json(), "data": str(data)}
-    if resume.is_file():
-        state = load_checkpoint(resume, RESUME_KIND)
-        before = state.document("identity")
-        differs = [k for k in ("config", "training") if before.get(k) != identity[k]]
-        if differs:
-            raise RhinoError(f"{resume}: a training run of another {' and '.join(differs)} is there; give another "
-                             "--out, or delete that file to start again")
-        model.load_state_dict({k.removeprefix("model/"): v for k, v in state.tensors.items() if k.startswith("model/")})
-        restore_optimizer(optimizer, state.tensors, state.document("optimizer"))
-        history = list(state.document("history"))
-        norm = Normalisation.from_json(state.document("normalisation"))
+    identity = {"config": config.to_json(), "training": training.to_json(), "data": data_digest(data)}
+    resumed = load_resume(resume, RESUME_KIND, identity, model, optimizer, ("config", "training", "data"))
+    if resumed is not None:
+        history = resumed.history
+        norm = Normalisation.from_json(resumed.documents["normalisation"])
         if dist.main:
             print(f"{out}: resuming after epoch {len(history)} of {training.epochs}", file=stream)
-    net: torch.nn.Module = model
-    if dist.world > 1:
-        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[dev.index] if dev.type == "cuda" else None)
+    net = dist.wrap(model, dev)
 
     body_np, details_np = train.inputs(norm)
     body, details = torch.as_tensor(body_np, device=dev), torch.as_tensor(details_np, device=dev)
@@ -205,7 +154,7 @@ def train_intention(
                 b = b + training.features_noise * torch.randn_like(b)
                 d = d + training.features_noise * torch.randn_like(d)
             for group in optimizer.param_groups:
-                group["lr"] = learning_rate(epoch * steps_per_epoch + k, total_steps, training)
+                group["lr"] = cosine_lr(epoch * steps_per_epoch + k, total_steps, training.lr, training.warmup_steps)
             loss = F.cross_entropy(net(b, d), labels[idx[:, -1]])
             optimizer.zero_grad(set_to_none=True)
             loss.backward()  # type: ignore[no-untyped-call]
@@ -216,8 +165,7 @@ def train_intention(
                 bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
         bar.close()
         if not dist.main:
-            if dist.world > 1:
-                torch.distributed.barrier()
+            dist.barrier()
             history.append({"epoch": epoch + 1})
             continue
         val_loss, val_map = _score(model, val, vb, vd)
@@ -229,21 +177,13 @@ def train_intention(
         if val_map > best:
             best = val_map
             save_model(out, model, norm, _record(data, variant, model, training, history, dist, device))
-        opt_tensors, opt_doc = optimizer_state(optimizer)
-        save_checkpoint(resume, RESUME_KIND, {**{f"model/{k}": v for k, v in model.state_dict().items()},
-                                              **opt_tensors},
-                        {"identity": identity, "optimizer": opt_doc, "history": history,
-                         "normalisation": norm.to_json()})
+        save_resume(resume, RESUME_KIND, identity, model, optimizer, history, {"normalisation": norm.to_json()})
         draw_curves(history, curve_path(out), f"intention model ({variant}) on {data.name}: {len(train)} training "
                     f"frames, {len(val)} validation frames")
-        if dist.world > 1:
-            torch.distributed.barrier()
-        if max_minutes is not None and (time.monotonic() - started) / 60 > max_minutes and epoch + 1 < training.epochs:
-            print(f"{out}: stopped after epoch {epoch + 1} (--max-minutes {max_minutes:g}); the same command goes on",
-                  file=stream)
+        dist.barrier()
+        if out_of_time(started, max_minutes, epoch, training.epochs, out, stream):
             break
-    if dist.world > 1:
-        torch.distributed.destroy_process_group()
+    dist.stop()
     return history
 
 

@@ -20,11 +20,16 @@ and the robot's occupancy. This recorder makes that data:
 - the robot's occupancy is drawn per segment from the states the scenario can reach, and the
   person holds what it says they have (office: the cap while ``cap: human``, in the left hand,
   as a run starts with it); a handing gesture of such an object is shown empty-handed otherwise;
+- the robot's head, whose camera the human details are measured in (the hand-object IoU), looks
+  where it looks in runs: at its idle pose in some segments, turned anywhere in its range in
+  the others, and turning from one look to the next within a segment. A model that only saw
+  the idle look read a person at rest into a handing gesture once the robot's head came up to
+  the person's face (take_photo): their hands below the image gave IoUs of 0 it had never seen;
 - the label of each frame is the gesture the simulated person shows at that frame (the human
   model's own ``shown_intention``), never anything derived from the perceived features.
 
-No physics runs: the person is posed kinematically, the robot stands at its idle pose, so a
-core records well over a thousand frames a second.
+No physics runs: the person and the robot's head are posed kinematically, the robot's arms
+stand at their idle pose, so a core records well over a thousand frames a second.
 """
 
 from __future__ import annotations
@@ -79,6 +84,45 @@ ACTIVITY_S = (0.5, 2.5)
 """How long such an activity lasts (s); a disturbance's reach comes on top."""
 HOLDING_SHARE = 0.3
 """The share of segments shown with one or two handed-over objects in hand."""
+IDLE_LOOK_SHARE = 0.4
+"""The share of segments whose robot head ends at its idle look (the others: a random look)."""
+HEAD_TURN_S = (0.3, 1.0)
+"""How long the robot's head takes to turn from one look to the next (s)."""
+
+
+@dataclass(frozen=True)
+class HeadLooks:
+    """The robot head's path through one segment: from ``start`` to ``end`` (yaw, pitch; rad),
+    turning smoothly over ``turn_s`` from ``at_s`` on (seconds from the segment's start)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    at_s: float
+    turn_s: float
+
+    @classmethod
+    def draw(
+        cls, rng: np.random.Generator, start: np.ndarray, idle: np.ndarray, lower: np.ndarray,
+        upper: np.ndarray, length: float,
+    ) -> HeadLooks:
+        """The next segment's looks, from where the head is (``start``).
+
+        Args:
+            rng: the recording's generator.
+            start: the head now.
+            idle: the head of the robot's idle pose.
+            lower, upper: the head joints' range.
+            length: the segment's length (s).
+        """
+        end = idle if rng.random() < IDLE_LOOK_SHARE else rng.uniform(lower, upper)
+        return cls(start, np.asarray(end, float), float(rng.uniform(0.0, length)), float(rng.uniform(*HEAD_TURN_S)))
+
+    def at(self, t: float) -> np.ndarray:
+        """The head ``t`` s into the segment."""
+        w = float(np.clip((t - self.at_s) / self.turn_s, 0.0, 1.0))
+        w = w * w * (3.0 - 2.0 * w)
+        out: np.ndarray = self.start + w * (self.end - self.start)
+        return out
 
 
 def offered_objects(scenario: Scenario) -> dict[str, dict[str, str]]:
@@ -221,19 +265,33 @@ def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...
     label = np.zeros(n, np.int16)
     occupancy = np.zeros((n, len(values)), np.int8)
     bound = frozenset(v for v in scenario.state if v in rig.world.objects)
+    pose = rig.world.robot_q().astype(np.float32)
+    head = rig.profile.groups["head"].slice
+    head_adr = rig.world.robot.qpos_adr[head]
+    lower, upper = rig.profile.lower[head], rig.profile.upper[head]
+    # runs look up from the table as low as the person's face: the top of the pitch range is
+    # not needed, the bottom (looking over the person) never happens
+    lower = np.maximum(lower, (lower[0], 0.0))
+    look = pose[head].astype(float)
+    state_rows = np.zeros((n, len(pose)), np.float32)
     k = 0
     while k < n:
         state = states[int(rng.integers(0, len(states)))].as_dict()
         # an object the occupancy gives the person is in their left hand, as a run starts with it
         held = {v: "left" for v in bound if state[v] == "human"}
         events, holding, length = segment(rng, classes, offered, activities, held, bound)
+        looks = HeadLooks.draw(rng, look, pose[head], lower, upper, length)
         start_k = k
         human = rig.play(events, holding, now=k * period)
         home = {name: (rig.world.object_pos(name), rig.world.object_quat(name)) for name in holding}
         row = occupancy_row(scenario, values, state)
         while k < n and (k - start_k) * period < length:
             t = k * period
+            look = looks.at((k - start_k) * period)
+            rig.world.data.qpos[head_adr] = look  # the human's step does the kinematics
             rig.perceived.step(t)
+            state_rows[k] = pose
+            state_rows[k, head] = look
             features[k], points[k], valid[k] = human_row(rig.perceived.observe(t), objects)
             label[k] = classes.index(human.shown_intention)
             occupancy[k] = row
@@ -244,12 +302,14 @@ def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...
     meta = EpisodeMeta(
         kind="intention", scenario=scenario.id, index=task.person * 1000 + task.part, layout=layout,
         person=task.person, ood=ood, perturb=perturb, fps=float(scenario.rate_hz), frames=n,
-        occupancy_variables=scenario.variables, occupancy_values=values, classes=classes,
+        joint_names=tuple(rig.profile.joint_names), occupancy_variables=scenario.variables,
+        occupancy_values=values, classes=classes,
         extra={"objects": list(objects)},
     )
     arrays = {
         "timestamp": (np.arange(n) * period).astype(np.float32),
         "frame_index": np.arange(n, dtype=np.int32),
+        "observation.state": state_rows,
         "observation.human.features": features,
         "observation.human.hand_points": points,
         "observation.human.valid": valid,

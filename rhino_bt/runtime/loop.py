@@ -159,6 +159,7 @@ class TickLoop:
         command_filter = self.command_filter
         self.faults = []
         tick_ms: list[float] = []
+        backend_ms: list[float] = []
         overruns = paused = streak = 0
         anchor, anchor_tick = 0.0, 0
         last: Command | None = None
@@ -173,6 +174,7 @@ class TickLoop:
             t = deadline
             work_start = time.perf_counter()
             observation = self.backend.read(t)
+            read_s = time.perf_counter() - work_start
             if self.tree.planner.occupancy is not occupancy_of:  # a new state only when a skill ends
                 occupancy_of = self.tree.planner.occupancy
                 occupancy = MappingProxyType(occupancy_of.as_dict())
@@ -202,9 +204,12 @@ class TickLoop:
                 frame = TickFrame(k, t, observation, reading, written, self.tree)
                 for observer in self.observers:
                     observer(frame)
+            write_start = time.perf_counter()
             self.backend.write(written)
-            work_ms = (time.perf_counter() - work_start) * 1000.0
+            end = time.perf_counter()
+            work_ms = (end - work_start) * 1000.0
             tick_ms.append(work_ms)
+            backend_ms.append((read_s + end - write_start) * 1000.0)
             previous_t = t
             if self.tree.paused:
                 paused += 1
@@ -235,6 +240,7 @@ class TickLoop:
             refusals=list(planner.refusals),
             final=planner.occupancy.as_dict(),
             tick_ms=tick_ms,
+            backend_ms=backend_ms,
             overruns=overruns,
             paused_ticks=paused,
             rejected_commands=command_filter.rejections,

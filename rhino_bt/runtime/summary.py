@@ -38,6 +38,9 @@ class RunSummary:
             cancel (:class:`~rhino_bt.nodes.planner.Unserved`).
         final: the final value of every hand and state variable.
         tick_ms: each tick's work time (wall clock), for the percentiles.
+        backend_ms: the part of each tick's work spent in the backend (its read, which renders
+            the cameras and perceives the person, and its write, which runs the physics in the
+            simulation): ``tick_ms`` less these is the robot's own thinking.
         overruns: ticks that missed their deadline.
         paused_ticks: ticks the safety guard paused the task tree.
         rejected_commands: commands the command filter rejected (non-finite targets).
@@ -51,6 +54,7 @@ class RunSummary:
     refusals: Sequence[Refusal]
     final: Mapping[str, str]
     tick_ms: Sequence[float] = field(default_factory=list)
+    backend_ms: Sequence[float] = field(default_factory=list)
     overruns: int = 0
     paused_ticks: int = 0
     rejected_commands: int = 0
@@ -84,6 +88,15 @@ class RunSummary:
     def percentile_ms(self, q: float) -> float:
         """The q-th percentile of the tick work time (0 when nothing ran)."""
         return float(np.percentile(self.tick_ms, q)) if len(self.tick_ms) else 0.0
+
+    @property
+    def decide_ms(self) -> np.ndarray:
+        """Each tick's work without the backend's part (:attr:`backend_ms`): perception's
+        intention, the tree and its policies, the command filter."""
+        out: np.ndarray = np.asarray(self.tick_ms, float)
+        if len(self.backend_ms) == len(self.tick_ms):
+            out = out - np.asarray(self.backend_ms, float)
+        return out
 
     def check(self, expect: Expectation) -> list[str]:
         """Every way the run differs from ``expect``; empty when it holds.

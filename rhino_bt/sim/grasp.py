@@ -17,7 +17,9 @@ constraint**, named as such and engaged only by physical conditions:
     finger commanded curled past :data:`FINGER_CURLED_CMD` (an extended finger, such as the
     index and middle of a V-sign, pushes what it touches and holds nothing). The weld's relative pose
     is the one at that moment, so the object does not move when it engages. It releases when
-    the fingers are commanded open below :data:`OPEN_CMD`. ``world.held_by`` follows. On an
+    the fingers are commanded open below :data:`OPEN_CMD`, and does not take hold again of
+    what it let go of before its palm has moved :data:`LET_GO_M` away from where it let go.
+    ``world.held_by`` follows. On an
     object a human holds it engages only while the ``LeaderHuman`` holds it out (its
     ``offering``: a handing gesture's object); a robot hand that closes on anything else the
     human holds (a handshake with the hand that carries the book) takes nothing.
@@ -67,6 +69,13 @@ HUMAN_TAKE_M = 0.08
 """A human palm this close to an object the robot holds takes it (m)."""
 HANDOVER_RELEASE_S = 0.3
 """The human lets go this long after a robot hand engaged on the object it holds (s)."""
+
+LET_GO_M = 0.05
+"""A robot hand does not take hold again of what it let go of until its palm has been this far
+from where it let go (m). The stand-in grasp engages on a threshold of the commanded closure,
+and the policy after a release starts from the measured fingers, still half closed as they
+open: the idle after settle_cap closed on the cap it had just set on the rack and carried it
+off."""
 
 TAKING_ACTS = ("take_can", "snatch_sponge")
 """The human's disturbances that take an object (``rhino_bt.sim.human.TAKING_ACTS``); during
@@ -175,6 +184,7 @@ class GraspConstraints:
         self._from_human: dict[str, str] = {}
         """robot holder -> the object it engaged while a human held it (a hand-over to the robot)."""
         self._robbed: dict[str, str] = {}
+        self._let_go: dict[str, tuple[str, np.ndarray]] = {}
         """robot holder -> the object a human took from it (not engaged again until the hand opens)."""
         self._human_palm_sites = {
             h: (
@@ -252,6 +262,8 @@ class GraspConstraints:
         self._from_human.pop(holder, None)
         if obj is None:
             return
+        if holder in ROBOT_HANDS:
+            self._let_go[holder] = (obj, self.world.palm_pos(holder.removeprefix("robot_")))
         self.world.data.eq_active[self.eq[holder, obj]] = 0
         if self.world.held_by.get(obj) == holder:
             other = [h for h, o in self.engaged.items() if o == obj]
@@ -265,6 +277,7 @@ class GraspConstraints:
         self._engaged_at.clear()
         self._from_human.clear()
         self._robbed.clear()
+        self._let_go.clear()
 
     def holding(self, holder: str) -> str | None:
         """The object ``holder``'s weld holds, or None."""
@@ -284,11 +297,16 @@ class GraspConstraints:
                 if cmd < OPEN_CMD:
                     self.release(holder)
                 continue
+            let_go = self._let_go.get(holder)
+            palm = self.world.palm_pos(holder.removeprefix("robot_")) if let_go is not None else None
+            if let_go is not None and palm is not None and np.linalg.norm(palm - let_go[1]) > LET_GO_M:
+                self._let_go.pop(holder)
+                let_go = None
             if cmd > CLOSE_CMD and meas > CLOSE_MEAS:
                 for obj in self.objects:
                     if any(o == obj for h, o in self.engaged.items() if h in ROBOT_HANDS):
                         continue
-                    if self._robbed.get(holder) == obj:
+                    if self._robbed.get(holder) == obj or (let_go is not None and let_go[0] == obj):
                         continue
                     if self.touching(holder, obj):
                         from_human = self.world.held_by_human(obj) or obj in _holding(self.human)

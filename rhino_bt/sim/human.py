@@ -416,6 +416,12 @@ EDGE_GRIP_M = 0.04
 """How far in from its edge the fingers hold a wide object (m): the rest of it is held out
 beyond the fingertips, as people hold a plate they hand over."""
 
+HELD_BY_EDGE: frozenset[str] = frozenset({"cap"})
+"""Objects people hold by an edge whatever their shape: the cap by its brim (the brim is its
+wrist-side end), the crown held out beyond the fingertips, as one hands a cap over. Held on the
+palm, the hand was under the crown, within 0.11 m of the robot's wrist as it grasped the crown:
+inside the safety distance once the tracker's error was added."""
+
 OFFER_NOTICE_M = 0.35
 """A robot palm this close to what the human holds out (m) is coming for it: the offer's timeout
 (``offer_timeout_s``) counts from the last moment one was."""
@@ -1099,16 +1105,17 @@ class LeaderHuman:
             pos0=self.data.xpos[b].copy(),
             quat0=self.data.xquat[b].copy(),
             gravcomp=float(m.body_gravcomp[b]) if old is None else old.gravcomp,
-            reach_out=self._reach_out(float(half[thin]), float(half[long_])),
+            reach_out=self._reach_out(float(half[thin]), float(half[long_]), edge=name in HELD_BY_EDGE),
         )
         m.body_gravcomp[b] = 1.0
         self._released_at.pop(name, None)
         if self.on_hold is not None:
             self.on_hold(name, f"human_{hand}")
 
-    def _reach_out(self, half_thin: float, half_long: float) -> float:
-        """How far beyond the palm centre a held object's centre sits (:data:`WIDE_M`)."""
-        if half_thin > FLAT_M or half_long <= WIDE_M:
+    def _reach_out(self, half_thin: float, half_long: float, *, edge: bool = False) -> float:
+        """How far beyond the palm centre a held object's centre sits (:data:`WIDE_M`,
+        :data:`HELD_BY_EDGE`)."""
+        if not edge and (half_thin > FLAT_M or half_long <= WIDE_M):
             return 0.0
         tip = self.dims.index_reach - 0.55 * self.dims.palm  # palm centre to the index fingertip
         return tip - EDGE_GRIP_M + half_long

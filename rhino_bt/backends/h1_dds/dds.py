@@ -145,5 +145,18 @@ def latest(reader: DataReader[T]) -> T | None:
     return samples[-1] if samples else None
 
 
+def taken(reader: DataReader[T], n: int) -> list[T]:
+    """Every sample waiting in ``reader``, up to ``n``, oldest first (taken).
+
+    Args:
+        reader: a reader (of a keyed topic: a keep-last-one reader holds one sample per key).
+        n: the most samples to take.
+
+    Returns:
+        The samples with data (an InvalidSample, what a writer going away leaves, is skipped).
+    """
+    return [s for s in reader.take(N=n) if not isinstance(s, InvalidSample)]
+
+
 if __name__ == "__main__":
     print(cyclone_config(sys.argv[1] if len(sys.argv) > 1 else "lo"), end="")

@@ -22,12 +22,18 @@ Topics (:data:`TOPIC_LOWCMD` and so on):
   perception reports of the human (:class:`~rhino_bt.signals.HumanFeatures`: what the learned
   intention model reads). One perceived frame is one message on each, with the same ``stamp``;
   the simulator bridge publishes both for its simulated human, and on the real robot a
-  perception process publishes them (:mod:`rhino_bt.backends.perception`).
+  perception process publishes them (:mod:`rhino_bt.backends.perception`);
+- ``rt/rhino/head_camera`` (``CameraView_``): this project's topic too, the head camera's
+  views as the learned skill policies look through them (:class:`~rhino_bt.signals.CameraSpec`:
+  already cut out of the camera's frame and at the view's size), one message per view and frame,
+  keyed by the view's name. ``sim-bridge --camera`` publishes its rendered head view; the
+  backend's adapter is :class:`~rhino_bt.backends.camera.DdsCamera`.
 
-The pure functions at the end are the two ends of the human topics: :func:`hands_message` and
+The pure functions at the end are the two ends of the rhino topics: :func:`hands_message` and
 :func:`features_message` encode a :class:`~rhino_bt.signals.HumanObservation` as the bridge
-publishes it, :func:`points_of` and :func:`features_of` decode what a reader took, so the round
-trip is testable without a network.
+publishes it, :func:`points_of` and :func:`features_of` decode what a reader took;
+:func:`camera_message` and :func:`view_of` do the same for one camera view. So the round trips
+are testable without a network.
 
 Importing this module needs the ``cyclonedds`` package (``pip install ".[h1]"``).
 """
@@ -38,7 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.annotations import final
+from cyclonedds.idl.annotations import final, key
 from cyclonedds.idl.types import array, float32, float64, int16, int32, sequence, uint8, uint16, uint32
 
 from rhino_bt.signals import HumanFeatures, HumanObservation
@@ -55,6 +61,8 @@ TOPIC_HUMAN = "rt/rhino/human_hands"
 """This project's topic: the human's hand points for the safety guard."""
 TOPIC_HUMAN_FEATURES = "rt/rhino/human_features"
 """This project's topic: the rest of the perceived human (rotations, fingers, nearest objects)."""
+TOPIC_CAMERA = "rt/rhino/head_camera"
+"""This project's topic: the head camera's views (one ``CameraView_`` per view and frame)."""
 
 N_MOTORS = 20
 """Motor slots in the unitree_go LowCmd_/LowState_."""
@@ -265,6 +273,41 @@ class HumanFeatures_(IdlStruct, typename="rhino_bt.msg.dds_.HumanFeatures_"):
     nearest_iou: array[float32, 2] = field(default_factory=lambda: _fzeros(2))
 
 
+@final
+@dataclass
+class CameraView_(IdlStruct, typename="rhino_bt.msg.dds_.CameraView_"):
+    """This project's camera view: one view of one frame of the head camera, ``rt/rhino/head_camera``.
+
+    A view is what a learned policy looks through (:class:`~rhino_bt.signals.CameraSpec`): a
+    region of the camera's image at a fixed size. The publisher cuts it and sizes it
+    (:func:`rhino_bt.backends.camera.views_of_frame` from a real camera's frame; the simulator
+    renders it at that size), so the reader passes the pixels on as they came. The topic is keyed
+    by ``view``: each view is an instance of its own, and a keep-last-one reader holds the newest
+    frame of every view.
+
+    Members:
+
+    - ``stamp`` (float64): the publisher's time of the frame (s); every view of one frame has the
+      same stamp. ``sim-bridge`` stamps it as its human topics (the session time), so a view and
+      the perceived human of the same physics step carry the same stamp.
+    - ``view`` (string, the key): the view's name (``CameraSpec.name``, e.g. ``head``): its key
+      in :attr:`~rhino_bt.signals.CameraImages.rgb`.
+    - ``height``, ``width`` (uint16): the view's size in pixels.
+    - ``rgb`` (sequence of uint8, IDL ``sequence<octet>``): ``height * width * 3`` bytes, rows
+      top to bottom, each pixel's red, green, blue.
+    - ``depth_mm`` (sequence of uint16): ``height * width`` depths in millimetres (0 = no
+      reading), in the same order, for a view with depth; empty for a colour-only view.
+    """
+
+    stamp: float64 = 0.0
+    view: str = ""
+    key("view")
+    height: uint16 = 0
+    width: uint16 = 0
+    rgb: sequence[uint8] = field(default_factory=list)
+    depth_mm: sequence[uint16] = field(default_factory=list)
+
+
 def _floats(values: object, n: int) -> list[float]:
     """``values`` flattened to ``n`` Python floats (what an IDL array member takes)."""
     flat = np.asarray(values, dtype=float).reshape(-1)
@@ -357,3 +400,61 @@ def features_of(msg: HumanFeatures_) -> HumanFeatures | None:
         nearest_distance=np.asarray(msg.nearest_distance, dtype=float),
         nearest_iou=np.asarray(msg.nearest_iou, dtype=float),
     )
+
+
+def camera_message(stamp: float, view: str, rgb: np.ndarray, depth_mm: np.ndarray | None = None) -> CameraView_:
+    """The ``CameraView_`` of one view of one frame.
+
+    Args:
+        stamp: the publisher's time of the frame (s).
+        view: the view's name (``CameraSpec.name``).
+        rgb: the view's colour image, ``height x width x 3`` ``uint8``.
+        depth_mm: its depth, ``height x width`` ``uint16`` millimetres, or None for a colour-only
+            view.
+
+    Returns:
+        The message.
+
+    Raises:
+        ValueError: for an image that is not ``H x W x 3`` ``uint8``, a depth that is not
+            ``uint16`` of the image's size, an empty view name or a side above 65535 pixels.
+    """
+    image = np.asarray(rgb)
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
+        raise ValueError(f"view {view!r}: a colour view is H x W x 3 uint8, got {image.shape} {image.dtype}")
+    height, width = image.shape[:2]
+    if not view or max(height, width) > 0xFFFF:
+        raise ValueError(f"view {view!r}: a view needs a name and sides of at most 65535 pixels, "
+                         f"got {height} x {width}")
+    msg = CameraView_(stamp=float(stamp), view=view, height=height, width=width, rgb=image.reshape(-1).tolist())
+    if depth_mm is not None:
+        depth = np.asarray(depth_mm)
+        if depth.shape != (height, width) or depth.dtype != np.uint16:
+            raise ValueError(f"view {view!r}: its depth is {height} x {width} uint16, got {depth.shape} {depth.dtype}")
+        msg.depth_mm = depth.reshape(-1).tolist()
+    return msg
+
+
+def view_of(msg: CameraView_) -> tuple[np.ndarray, np.ndarray | None]:
+    """The images a ``CameraView_`` carries.
+
+    Args:
+        msg: the message as taken from the topic.
+
+    Returns:
+        The colour image (``height x width x 3`` ``uint8``, a writable array of its own) and the
+        depth (``height x width`` ``uint16``), or None when the message has none.
+
+    Raises:
+        ValueError: when the pixel counts do not fit ``height`` and ``width``.
+    """
+    height, width = int(msg.height), int(msg.width)
+    if height == 0 or width == 0 or len(msg.rgb) != height * width * 3:
+        raise ValueError(f"view {msg.view!r}: {len(msg.rgb)} colour bytes do not make {height} x {width} x 3")
+    # bytearray of the member's ints is the fastest copy into an array numpy can own (0.2 ms here)
+    rgb = np.frombuffer(bytearray(msg.rgb), dtype=np.uint8).reshape(height, width, 3)
+    if not msg.depth_mm:
+        return rgb, None
+    if len(msg.depth_mm) != height * width:
+        raise ValueError(f"view {msg.view!r}: {len(msg.depth_mm)} depths do not make {height} x {width}")
+    return rgb, np.asarray(msg.depth_mm, dtype=np.uint16).reshape(height, width)

@@ -28,6 +28,16 @@ given) and runs it in real time as the H1 would answer on the wire:
   script says perception is lost. These are the project's own topics: the real robot has no
   human perception on DDS, so on the real robot a separate perception process publishes the
   same topics (:mod:`rhino_bt.backends.perception`), and the backend reads them the same way.
+- **The head camera** (``rt/rhino/head_camera``, only when asked: ``camera=`` views,
+  ``sim-bridge --camera``): on the human's steps (about 30 Hz, sessions or not) each view is
+  rendered (:class:`~rhino_bt.sim.camera.SimCameras`, at the view's size, as ``--sim`` renders
+  it) and published as a ``CameraView_``, stamped as that step's human frame (the session time;
+  before the first session, the time since the bridge started). Rendering runs in the physics
+  loop (in a thread of its own it contended for the interpreter lock and jittered the steps
+  more): 9-15 ms a frame on this project's 2-core machine with EGL, more under load. The steps
+  after a render run back to back to catch up its time, so the camera alone does not slow the
+  simulation, but the state topics pause that long. Off by default, as the real robot's camera
+  is not on its DDS either (:mod:`rhino_bt.backends.camera`).
 - **Sessions**: the human plays the script from the first ``LowCmd_`` on (the backend's tick
   0), so the script's times line up with the run's; a gap of ``session_gap_s`` without
   commands ends the session and the next command starts the script again.
@@ -44,6 +54,7 @@ import math
 import signal
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,6 +67,8 @@ from rhino_bt.backends.h1_dds.dds import DdsNode, latest
 from rhino_bt.backends.mujoco_sim import objects_in
 from rhino_bt.robots import h1
 from rhino_bt.scenario import Script
+from rhino_bt.signals import CameraSpec
+from rhino_bt.sim.camera import SimCameras
 from rhino_bt.sim.human import HeadCameraHuman, LeaderHuman, Person
 from rhino_bt.sim.perception import SCENARIO_OBJECTS
 from rhino_bt.sim.tracking import DEFAULT_TRACKING, TrackedHuman
@@ -67,7 +80,11 @@ applied a new command."""
 HAND_EVERY = 5
 """Publish the hand state every this many steps (100 Hz)."""
 HUMAN_EVERY = 17
-"""Pose the human and publish its features and hand points every this many steps (about 30 Hz)."""
+"""Pose the human and publish its features and hand points every this many steps (about 30 Hz);
+the camera views are rendered and published on the same steps."""
+HEAD_VIEWS: tuple[CameraSpec, ...] = (CameraSpec(),)
+"""What ``sim-bridge --camera`` publishes: the head view the project's skill policies record and
+train on (:class:`~rhino_bt.signals.CameraSpec`'s default, 120 x 160)."""
 
 
 @dataclass
@@ -80,14 +97,21 @@ class BridgeStats:
     bad_crc: int = 0
     sessions: int = 0
     wall_s: float = 0.0
+    camera_frames: int = 0
+    camera_s: float = 0.0
+    """Seconds spent rendering and publishing the camera views, all frames together."""
 
     def format(self) -> str:
         """One line for the terminal."""
         rate = self.steps / self.wall_s if self.wall_s > 0 else 0.0
-        return (
+        line = (
             f"sim-bridge: {self.steps} steps in {self.wall_s:.1f} s ({rate:.0f} Hz), {self.late_steps} late, "
             f"{self.commands} LowCmd applied, {self.bad_crc} dropped for a bad CRC, {self.sessions} session(s)"
         )
+        if self.camera_frames:
+            per_frame = 1000.0 * self.camera_s / self.camera_frames
+            line += f", {self.camera_frames} camera frame(s) ({per_frame:.1f} ms each to render and publish)"
+        return line
 
 
 class SimBridge:
@@ -99,6 +123,12 @@ class SimBridge:
         script: the script the human plays, or None for a human-less (or idle) world.
         person: the person the world's human is, when it has one.
         session_gap_s: this long without a command ends a session.
+        camera: the head-camera views to render and publish on ``rt/rhino/head_camera`` (none
+            by default).
+
+    Raises:
+        rhino_bt.sim.camera.CameraError: for a view of a camera the world lacks, or no OpenGL
+            (the first frame is rendered here, so the bridge fails before it serves).
     """
 
     def __init__(
@@ -108,6 +138,7 @@ class SimBridge:
         script: Script | None = None,
         person: Person | None = None,
         session_gap_s: float = 1.0,
+        camera: Sequence[CameraSpec] = (),
     ) -> None:
         self.world = world
         self.node = node
@@ -148,12 +179,18 @@ class SimBridge:
         self._hand_writer = node.writer(idl.TOPIC_HAND_STATE, idl.MotorStates_)
         self._human_writer = node.writer(idl.TOPIC_HUMAN, idl.HumanHands_)
         self._features_writer = node.writer(idl.TOPIC_HUMAN_FEATURES, idl.HumanFeatures_)
+        self.cameras: SimCameras | None = None
+        if camera:
+            self.cameras = SimCameras(model, camera)
+            self.cameras.capture(world.data)  # the first render makes the OpenGL context: fail now, not mid-run
+            self._camera_writer = node.writer(idl.TOPIC_CAMERA, idl.CameraView_)
         self._state = idl.LowState_()
         self._state.imu_state.accelerometer = [0.0, 0.0, 9.81]
         self._target = np.zeros((5, len(self._arm_slot)))  # q, dq, tau, kp, kd
         self._echo = 0
         self._last_cmd_at = -math.inf
         self._session_start: float | None = None
+        self._started = time.monotonic()
         self._human: LeaderHuman | None = None
         self._perceived: TrackedHuman | None = None
         self._objects: list[str] = []
@@ -227,6 +264,24 @@ class SimBridge:
         self._features_writer.write(idl.features_message(t, seen))
         self._human_writer.write(idl.hands_message(t, seen))
 
+    def _publish_camera(self, now: float) -> float:
+        """Render the camera views of this step and publish each, with the human frame's stamp.
+
+        Returns:
+            The seconds it took.
+        """
+        assert self.cameras is not None
+        start = time.perf_counter()
+        stamp = now - (self._started if self._session_start is None else self._session_start)
+        images = self.cameras.capture(self.world.data)
+        for spec in self.cameras.specs:
+            depth = images.depth.get(spec.name)
+            self._camera_writer.write(idl.camera_message(stamp, spec.name, images.rgb[spec.name], depth))
+        took = time.perf_counter() - start
+        self.stats.camera_frames += 1
+        self.stats.camera_s += took
+        return took
+
     # ------------------------------------------------------------------ the loop
 
     def _pd(self) -> None:
@@ -257,12 +312,15 @@ class SimBridge:
             self._pd()
             self.world.step()
             step += 1
+            rendered_s = 0.0
             if applied or step % STATE_EVERY == 0:
                 self._publish_state()
             if step % HAND_EVERY == 0:
                 self._publish_hands()
             if step % HUMAN_EVERY == 0:
                 self._publish_human(now)
+                if self.cameras is not None:
+                    rendered_s = self._publish_camera(now)
             next_step += dt
             delay = next_step - time.monotonic()
             if delay > 0:
@@ -272,12 +330,21 @@ class SimBridge:
                 if delay > dt:
                     time.sleep(delay - dt)
                 self._waitset.wait(max(0, int((next_step - time.monotonic()) * 1e9)))
-            elif delay < -10 * dt:  # far behind: re-anchor instead of a burst of catch-up steps
+            elif delay < -10 * dt - rendered_s:
+                # far behind: re-anchor instead of a burst of catch-up steps. A render's own time
+                # is caught up (the steps after it run back to back), so the camera alone does
+                # not slow the simulation below real time.
                 self.stats.late_steps += 1
                 next_step = time.monotonic()
         self.stats.steps = step
         self.stats.wall_s = time.monotonic() - start
         return self.stats
+
+    def close(self) -> None:
+        """Free the camera renderers (their OpenGL contexts); the bridge publishes no views after it."""
+        if self.cameras is not None:
+            self.cameras.close()
+            self.cameras = None
 
 
 def _subtree(model: Any, root: int) -> list[int]:
@@ -298,6 +365,7 @@ def make_bridge(
     script: Script | None = None,
     layout: int = 0,
     person_seed: int | None = None,
+    camera: Sequence[CameraSpec] = (),
 ) -> SimBridge:
     """Build the world and its bridge.
 
@@ -308,9 +376,14 @@ def make_bridge(
         script: the script the human plays; None: no human.
         layout: the seed of the table layout.
         person_seed: the simulated person; the script's ``people.seed`` when None.
+        camera: the head-camera views to publish (none by default; ``(CameraSpec(),)`` is the
+            view the project's skill policies train on).
 
     Returns:
         The bridge, not yet running.
+
+    Raises:
+        rhino_bt.sim.camera.CameraError: for a camera view that cannot be rendered (no OpenGL).
     """
     person = None
     if script is not None:
@@ -318,11 +391,11 @@ def make_bridge(
     world = build_world(world_name, seed=layout, person=person)
     world.set_robot_q(h1.idle_pose({}))
     world.set_ctrl(h1.idle_pose({}))
-    return SimBridge(world, DdsNode(domain, iface), script, person)
+    return SimBridge(world, DdsNode(domain, iface), script, person, camera=camera)
 
 
 def serve(bridge: SimBridge, seconds: float | None = None) -> BridgeStats:
-    """Run ``bridge`` in the foreground until Ctrl-C, SIGTERM or ``seconds``.
+    """Run ``bridge`` in the foreground until Ctrl-C, SIGTERM or ``seconds``, then close it.
 
     Args:
         bridge: the bridge.
@@ -339,6 +412,7 @@ def serve(bridge: SimBridge, seconds: float | None = None) -> BridgeStats:
     try:
         return bridge.run(seconds)
     finally:
+        bridge.close()
         for s, handler in previous.items():
             signal.signal(s, handler)
 

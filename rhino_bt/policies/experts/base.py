@@ -263,6 +263,7 @@ class ScriptedExpert:
         self.start_pose = np.zeros(profile.n_joints)
         self.start: SkillStart | None = None
         self.done_phases = 0
+        self._letting_go = False
         self._plan: Iterator[Phase] | None = None
         self._run: _Run | None = None
         self._cmd = np.zeros(profile.n_joints)
@@ -497,6 +498,7 @@ class ScriptedExpert:
         open_s: float = 0.5,
         wait_s: float = 1.5,
         names: tuple[str, str] = ("open", "up"),
+        withdraw_first: bool = False,
     ) -> Iterator[Phase]:
         """The end of a skill that lets go: the ``side`` hand opens at ``q`` (held 0.2 s more, so
         the object settles free), then its palm moves ``away`` from where it is once open, and the
@@ -509,11 +511,20 @@ class ScriptedExpert:
             open_s: the shortest opening.
             wait_s: the longest wait for the success check after the move away.
             names: the two phases' names (the opening, the move away).
+            withdraw_first: the hand moves away as soon as its grasp lets go, and the skill
+                succeeds only once it has, not as soon as the check holds: the cap on the hat
+                rack, whose crown the half-open fingers still hooked when the idle's first move
+                drew the hand back and pulled the cap off.
         """
+        self._letting_go = withdraw_first
         q = self.hand(q, side, HAND_OPEN)
-        yield Phase(names[0], q, min_s=open_s, speed=1.0, hold_s=0.2)
+        if withdraw_first:  # away as soon as the grasp lets go: the fingers open on the way
+            yield Phase(names[0], q, min_s=open_s, speed=1.0, until=lambda: self.held_in(side) is None, early=True)
+        else:
+            yield Phase(names[0], q, min_s=open_s, speed=1.0, hold_s=0.2)
         q = self.reach(q, side, self.world.palm_pos(side) + away)
         yield Phase(names[1], q, min_s=0.6, until=self.success, wait_s=wait_s)
+        self._letting_go = False
 
     def plan(self) -> Iterator[Phase]:
         """The skill's phases (overridden by each expert)."""
@@ -527,6 +538,7 @@ class ScriptedExpert:
         self._cmd = self.start_pose.copy()
         self.start = SkillStart.capture(self.world)
         self.done_phases = 0
+        self._letting_go = False
         self._plan = self._detoured(self.plan())
         self._run = None
         self._finished = False
@@ -844,7 +856,7 @@ class ScriptedExpert:
         return self._run.phase.name if self._run is not None else None
 
     def _progress(self) -> float:
-        if self.success():
+        if self.success() and not self._letting_go:
             return 1.0
         return min(PROGRESS_CAP, PROGRESS_CAP * self.done_phases / max(1, self.expected_phases))
 

@@ -10,9 +10,10 @@ success check and the human's part in :data:`SKILLS`.
   the ``L_index_intermediate`` link) and the finger's direction together: a fist over the
   button meets the lamp's base and pole before the button goes down.
 - ``settle_cap`` (:class:`SettleCap`): the human holds the cap from the start and offers it
-  (``handing_cap``, the human's part in its record); the right hand comes from above onto the
-  crown's rim, closes (the grasp engages; the human lets go), carries the cap level
-  (:func:`~rhino_bt.policies.experts.base.carry_reach`) over the hat rack, down onto its top, opens.
+  (``handing_cap``, the human's part in its record) by its brim; the right hand comes from
+  above onto the crown, 4 cm off its axis, closes (the grasp engages; the human lets go),
+  carries the cap level (:func:`~rhino_bt.policies.experts.base.carry_reach`) over the hat
+  rack, down onto its top, opens, and moves away before the skill ends.
 - ``handover_cap`` (:class:`HandoverCap`): the same grasp on the cap on the rack, lift, hold
   it out at ``give_at`` until the human's reaching hand takes it, open. Its episodes start
   after settle_cap (the occupancy graph's way to the cap on the rack), played with its human part.
@@ -161,6 +162,9 @@ class SettleCap(_CapExpert):
     """
 
     expected_phases = 10
+    rim_in = 0.04
+    """Nearer the crown's axis than the rack's grasp: the cap held by its brim hangs from the palm,
+    and one taken by its rim tilted as it came down on the rack and slid off when let go."""
 
     def plan(self) -> Iterator[Phase]:
         if self.holds("right", "cap"):
@@ -192,7 +196,7 @@ class SettleCap(_CapExpert):
         yield Phase("over_rack", q, min_s=1.0, speed=0.15)
         q = carry_reach(self, q, "right", "cap", spot + UP * 0.01, level=0.3)
         yield Phase("down_rack", q, min_s=0.8, speed=0.08)
-        yield from self.release_phases(q, "right", np.array([-0.05, 0.0, 0.10]))
+        yield from self.release_phases(q, "right", np.array([-0.05, 0.0, 0.10]), withdraw_first=True)
 
 
 class HandoverCap(_CapExpert):
