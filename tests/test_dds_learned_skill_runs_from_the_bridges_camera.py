@@ -27,10 +27,10 @@ import_or_missing("cyclonedds", DDS_INSTALL)
 from test_dds_camera_views_reach_the_policy import act_scenario  # noqa: E402
 from test_dds_loopback import CLI, isolated, start_bridge, stop_bridge  # noqa: E402
 
-from rhino_bt.learn.skill_frames import skill_joints  # noqa: E402
 from rhino_bt.policies.act.configuration import cpu_config  # noqa: E402
 from rhino_bt.policies.act.modeling import ACTPolicy  # noqa: E402
 from rhino_bt.policies.act.storage import ACTNormalisation, save_act  # noqa: E402
+from rhino_bt.policies.joints import skill_joints  # noqa: E402
 from rhino_bt.robots.h1 import PROFILES  # noqa: E402
 from rhino_bt.runtime.log import read_log  # noqa: E402
 from rhino_bt.scenario import Arm, Skill  # noqa: E402

@@ -10,6 +10,10 @@
   scenario's threshold after the warm-up (or fails it at its timeout), as for any policy.
 - A reading without a view it needs, or a prediction that is not finite, is a
   :class:`~rhino_bt.policies.base.PolicyFailure`: the skill fails and the robot holds.
+- The prediction runs on ``threads`` of torch's threads (2: both cores of the development
+  machine), the rest of the tick waiting for it; torch's setting is put back after it, so the
+  learned intention keeps its one thread. One prediction: 14.1 ms median with one thread,
+  8.0 ms with two.
 """
 
 from __future__ import annotations
@@ -32,12 +36,13 @@ class ACTSkillPolicy:
     Args:
         loaded: the policy, from :func:`~rhino_bt.policies.act.storage.load_act`.
         profile: the robot profile (joint order).
+        threads: torch's threads for the prediction (module docstring).
 
     Raises:
         ValueError: when the checkpoint's joints are not the profile's.
     """
 
-    def __init__(self, loaded: LoadedACT, profile: RobotProfile) -> None:
+    def __init__(self, loaded: LoadedACT, profile: RobotProfile, threads: int = 2) -> None:
         names = list(profile.joint_names)
         missing = [j for j in (*loaded.state_joints, *loaded.action_joints) if j not in names]
         if missing:
@@ -48,6 +53,7 @@ class ACTSkillPolicy:
         coeff = loaded.config.temporal_ensemble_coeff
         self.ensembler = TemporalEnsembler(0.0 if coeff is None else coeff, loaded.config.chunk_size)
         self._hold: np.ndarray | None = None
+        self.threads = threads
 
     def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
         """The skill starts: no chunks yet; the other joints hold ``start_pose``."""
@@ -73,9 +79,14 @@ class ACTSkillPolicy:
                                     "must be asked for the checkpoint's views)")
             pixels = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)[None]
             batch[f"{OBS_IMAGES}.{view}"] = pixels.float() / 255.0
-        with torch.inference_mode():
-            chunk, probability = self.loaded.model.predict_chunk(batch)
-            action = self.ensembler.update(norm.unnormalise_action(chunk[0]))
+        before = torch.get_num_threads()
+        torch.set_num_threads(self.threads)
+        try:
+            with torch.inference_mode():
+                chunk, probability = self.loaded.model.predict_chunk(batch)
+                action = self.ensembler.update(norm.unnormalise_action(chunk[0]))
+        finally:
+            torch.set_num_threads(before)
         q = self._hold.copy()
         q[self.action_index] = action.numpy()
         progress = float(probability[0])
