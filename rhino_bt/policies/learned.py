@@ -20,7 +20,7 @@ from pathlib import Path
 
 from rhino_bt.checkpoint import CheckpointError
 from rhino_bt.errors import Diagnostic, ScenarioError
-from rhino_bt.policies.act.policy import ACTSkillPolicy
+from rhino_bt.policies.act.policy import ACTSkillPolicy, joint_indices
 from rhino_bt.policies.act.storage import LoadedACT, load_act
 from rhino_bt.policies.base import Policy, PolicyFactory, ReturnPolicy, checkpoint_path, verify_checkpoints
 from rhino_bt.robots.profile import RobotProfile
@@ -78,7 +78,7 @@ class LearnedPolicies:
                 if path is None:
                     raise CheckpointError(f"the {skill.policy.type} policy of skill '{skill.name}' names no checkpoint")
                 loaded = load_act(Path(path), skill=skill.name)
-                ACTSkillPolicy(loaded, self.profile)  # the joints fit this robot
+                joint_indices(loaded, self.profile)  # the joints fit this robot
             except (CheckpointError, ValueError) as exc:
                 raise ScenarioError([Diagnostic(mark, str(exc), "train it: rhino-bt train skills --scenario "
                                                 f"{Path(self.scenario.source).name} --skill {skill.name}")]) from exc

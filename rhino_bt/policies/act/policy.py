@@ -30,6 +30,20 @@ from rhino_bt.scenario import Skill
 from rhino_bt.signals import Observation
 
 
+def joint_indices(loaded: LoadedACT, profile: RobotProfile) -> tuple[np.ndarray, np.ndarray]:
+    """Where a checkpoint's state and action joints are in the profile's joint vector.
+
+    Raises:
+        ValueError: when some of its joints are not the profile's.
+    """
+    names = list(profile.joint_names)
+    missing = [j for j in (*loaded.state_joints, *loaded.action_joints) if j not in names]
+    if missing:
+        raise ValueError(f"{loaded.path}: joints {missing} are not the {profile.name} robot's")
+    return (np.array([names.index(j) for j in loaded.state_joints]),
+            np.array([names.index(j) for j in loaded.action_joints]))
+
+
 class ACTSkillPolicy:
     """One skill run by its trained ACT (module docstring).
 
@@ -43,13 +57,8 @@ class ACTSkillPolicy:
     """
 
     def __init__(self, loaded: LoadedACT, profile: RobotProfile, threads: int = 2) -> None:
-        names = list(profile.joint_names)
-        missing = [j for j in (*loaded.state_joints, *loaded.action_joints) if j not in names]
-        if missing:
-            raise ValueError(f"{loaded.path}: joints {missing} are not the {profile.name} robot's")
         self.loaded = loaded
-        self.state_index = np.array([names.index(j) for j in loaded.state_joints])
-        self.action_index = np.array([names.index(j) for j in loaded.action_joints])
+        self.state_index, self.action_index = joint_indices(loaded, profile)
         coeff = loaded.config.temporal_ensemble_coeff
         self.ensembler = TemporalEnsembler(0.0 if coeff is None else coeff, loaded.config.chunk_size)
         self._hold: np.ndarray | None = None
