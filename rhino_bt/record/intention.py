@@ -46,12 +46,15 @@ import numpy as np
 from rhino_bt.backends.mujoco_sim import objects_in
 from rhino_bt.datasets.format import EPISODES, TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW, EpisodeMeta, write_episode
 from rhino_bt.errors import RhinoError
-from rhino_bt.eval.rig import build_rig
+from rhino_bt.eval.rig import SimRig, build_rig
 from rhino_bt.eval.support import require_sim, resolve_scenario, scenario_path
 from rhino_bt.occupancy import reachable_states
+from rhino_bt.policies.experts import grip_offset
+from rhino_bt.policies.experts.base import IK_SEEDS, IK_TOL_M
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.record.frames import human_row, occupancy_row, occupancy_values
 from rhino_bt.record.runner import TaskWorker, new_manifest, record_tasks
+from rhino_bt.robots.ik import solve_reach
 from rhino_bt.scenario import (
     IDLE,
     DisturbEvent,
@@ -88,6 +91,13 @@ IDLE_LOOK_SHARE = 0.4
 """The share of segments whose robot head ends at its idle look (the others: a random look)."""
 HEAD_TURN_S = (0.3, 1.0)
 """How long the robot's head takes to turn from one look to the next (s)."""
+CARRIED_SHARE = 0.5
+"""The share of segments in which a robot arm that holds something is over the table, not at rest."""
+CARRY_TRIES = 5
+"""Draws of :data:`CARRY_BOX` before a holding arm stays at rest (a point the arm cannot reach)."""
+CARRY_BOX = ((0.1, 0.45), (-0.1, 0.15), (0.0, 0.2))
+"""Where a skill leaves the holding palm, pelvis frame (m): x forward, y toward the body's middle
+from the rest palm's, z up (a stamp held after stamping, over the table at about (0.38, 0.17 up))."""
 
 
 @dataclass(frozen=True)
@@ -242,6 +252,64 @@ def segment(
     return events, holding, t + LEAD_S
 
 
+def robot_held(
+    rig: SimRig, state: Mapping[str, str], holding: Mapping[str, str], rng: np.random.Generator, rest: np.ndarray,
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The robot's pose this segment, and where the objects the occupancy puts in its hands are.
+
+    Between skills a robot hand holds what its last pick grasped, where the grasp holds it
+    (:func:`rhino_bt.policies.experts.grip_offset` from the palm site). The hand is not always at
+    rest: a skill ends with it over the table, and the idle brings it back over seconds, while
+    the person may already gesture. So in :data:`CARRIED_SHARE` of the segments a holding arm
+    is posed where a skill leaves it instead (:func:`carried_palm`).
+
+    Args:
+        rig: the rig; its robot is put at the returned pose (kinematics up to date).
+        state: the segment's occupancy (hand -> label, variables).
+        holding: what the person holds this segment (never in a robot hand as well).
+        rng: the recording's generator.
+        rest: the robot's rest pose (profile order).
+
+    Returns:
+        (the pose, object -> world position of its origin).
+    """
+    world = rig.world
+    q = rest.copy()
+    sides = [side for side in ("left", "right")
+             if state.get(side) in world.objects and state.get(side) not in holding]
+    pelvis = world.data.xpos[world.model.body("pelvis").id]
+    for side in sides:
+        if rng.random() < CARRIED_SHARE:
+            world.set_robot_q(rest)
+            rest_palm = world.palm_pos(side) - pelvis
+            for _ in range(CARRY_TRIES):  # a point the arm reaches, as every skill's end is
+                target = carried_palm(rng, rest_palm, side)
+                reached = solve_reach(rig.kinematics, rig.profile, q, side, target, iterations=120, seeds=IK_SEEDS,
+                                      retry_m=IK_TOL_M)
+                world.set_robot_q(reached)
+                if np.linalg.norm(world.palm_pos(side) - pelvis - target) <= IK_TOL_M:
+                    q = reached
+                    break
+    world.set_robot_q(q)
+    return q, {str(state[side]): world.palm_pos(side) + grip_offset(str(state[side])) for side in sides}
+
+
+def carried_palm(rng: np.random.Generator, rest_palm: np.ndarray, side: str) -> np.ndarray:
+    """A palm position where a skill may leave a holding hand, over the table (pelvis frame).
+
+    Args:
+        rng: the recording's generator.
+        rest_palm: the palm at the rest pose (pelvis frame), whose side the point keeps.
+        side: the arm.
+
+    Returns:
+        A point drawn uniformly in :data:`CARRY_BOX`.
+    """
+    inward = 1.0 if side == "right" else -1.0  # toward the body's middle
+    (x0, x1), (y0, y1), (z0, z1) = CARRY_BOX
+    return np.array([rng.uniform(x0, x1), rest_palm[1] + inward * rng.uniform(y0, y1), rng.uniform(z0, z1)])
+
+
 def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...]:
     """Record one minute of one person into ``directory`` (a worker process's work)."""
     scenario = resolve_scenario(task.scenario)
@@ -282,15 +350,19 @@ def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...
         events, holding, length = segment(rng, classes, offered, activities, held, bound)
         looks = HeadLooks.draw(rng, look, pose[head], lower, upper, length)
         start_k = k
+        home = {name: (rig.world.object_pos(name), rig.world.object_quat(name)) for name in rig.world.objects
+                if name in holding or name in state.values()}
+        seg_pose, in_robot = robot_held(rig, state, holding, rng, pose)
+        for name, pos in in_robot.items():
+            rig.world.set_object_pose(name, pos, home[name][1])
         human = rig.play(events, holding, now=k * period)
-        home = {name: (rig.world.object_pos(name), rig.world.object_quat(name)) for name in holding}
         row = occupancy_row(scenario, values, state)
         while k < n and (k - start_k) * period < length:
             t = k * period
             look = looks.at((k - start_k) * period)
             rig.world.data.qpos[head_adr] = look  # the human's step does the kinematics
             rig.perceived.step(t)
-            state_rows[k] = pose
+            state_rows[k] = seg_pose
             state_rows[k, head] = look
             features[k], points[k], valid[k] = human_row(rig.perceived.observe(t), objects)
             label[k] = classes.index(human.shown_intention)
@@ -299,6 +371,9 @@ def record_intention_task(task: IntentionTask, directory: str) -> tuple[str, ...
         for name in holding:  # put what was offered back, for the next segment
             pos, quat = home[name]
             human.release(name, tuple(pos), tuple(quat))
+        for name in in_robot:
+            rig.world.set_object_pose(name, *home[name])
+        rig.world.set_robot_q(pose)
     meta = EpisodeMeta(
         kind="intention", scenario=scenario.id, index=task.person * 1000 + task.part, layout=layout,
         person=task.person, ood=ood, perturb=perturb, fps=float(scenario.rate_hz), frames=n,

@@ -24,9 +24,13 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+import numpy as np
+
 from rhino_bt.policies.base import Policy
 from rhino_bt.policies.experts import book, dining, manipulation, motions, office  # noqa: F401  (they register their skills)
 from rhino_bt.policies.experts.base import ClearingIdle
+from rhino_bt.policies.experts.dining import PLATE_HALF_H, PickPlateFromTable
+from rhino_bt.policies.experts.manipulation import PickExpert
 from rhino_bt.policies.sim_skills import SKILLS, motion_experts
 from rhino_bt.policies.sim_standin import SimStandInPolicies
 from rhino_bt.policies.standin import ForcedOutcomes
@@ -38,7 +42,33 @@ from rhino_bt.sim.world import World
 log = logging.getLogger(__name__)
 _warned: set[str] = set()
 
-__all__ = ["SKILLS", "ExpertPolicies"]
+__all__ = ["SKILLS", "ExpertPolicies", "grip_offset"]
+
+
+def grip_offset(name: str) -> np.ndarray:
+    """Where a robot hand holds ``name`` once a pick has grasped it: the object's origin less
+    the palm site's position (world axes, m), from the grasp point of the pick's expert.
+
+    The held object keeps that offset as the arm moves (the grasp weld), so a robot at rest
+    holding it has it there; the intention recorder poses held objects with it.
+
+    Args:
+        name: an object some pick expert grasps (can, sponge, stamp, plate).
+
+    Returns:
+        The offset (3,).
+
+    Raises:
+        KeyError: when no pick expert grasps ``name``.
+    """
+    if name == "plate":  # by its rim, the palm over the rim and above the plate's top
+        grip = PickPlateFromTable
+        return np.array([0.0, -grip.rim_in, -(grip.press_z + PLATE_HALF_H)])
+    for record in SKILLS.values():
+        expert = record.expert
+        if isinstance(expert, type) and issubclass(expert, PickExpert) and expert.obj_name == name:
+            return np.array([0.0, 0.0, -expert.grasp_dz])
+    raise KeyError(f"no pick expert grasps {name!r}")
 
 
 class ExpertPolicies(SimStandInPolicies):

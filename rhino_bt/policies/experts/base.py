@@ -102,7 +102,7 @@ servos' tracking lag (the margin its sweep check adds)."""
 FOREARM_POINT_FRAMES = ("_kp_forearm_mid", "_kp_forearm_third", "_kp_wrist")
 """The forearm's key points (``{side}`` prefixed) whose sweep is checked with the hand's: a swing
 of the arm brings the forearm down onto what stands beside the hand (the tissue box)."""
-_IK_SEEDS = (
+IK_SEEDS = (
     np.array([-0.8, 0.2, 0.0, 1.2, 0.0]),
     np.array([-1.2, 0.1, 0.0, 1.8, 0.0]),
     np.array([-0.5, 0.3, 0.3, 0.6, 0.0]),
@@ -133,11 +133,11 @@ def working_profile(profile: RobotProfile) -> RobotProfile:
 
 
 def seed_poses(profile: RobotProfile, q: np.ndarray, side: str) -> list[np.ndarray]:
-    """``q`` with the ``side`` arm at each of the :data:`_IK_SEEDS` (mirrored for the right arm):
+    """``q`` with the ``side`` arm at each of the :data:`IK_SEEDS` (mirrored for the right arm):
     where an IK that stalls on the arm's branch from ``q`` starts again."""
     sl = profile.arm_group(side).slice
     out = []
-    for seed in _IK_SEEDS:
+    for seed in IK_SEEDS:
         q0 = q.copy()
         q0[sl] = seed if side == "left" else seed * ARM_MIRROR
         out.append(q0)
@@ -292,11 +292,11 @@ class ScriptedExpert:
     def reach(self, q: np.ndarray, side: str, point: np.ndarray, iterations: int = 120) -> np.ndarray:
         """``q`` with the ``side`` arm solved to put its palm site at the world ``point``.
 
-        :func:`~rhino_bt.robots.ik.solve_reach` from ``q`` first, then from the :data:`_IK_SEEDS`
+        :func:`~rhino_bt.robots.ik.solve_reach` from ``q`` first, then from the :data:`IK_SEEDS`
         when that stalls more than :data:`IK_TOL_M` away; the closest wins.
         """
         target = np.asarray(point, dtype=float) - self.pelvis
-        return solve_reach(self.kinematics, self.profile, q, side, target, iterations=iterations, seeds=_IK_SEEDS,
+        return solve_reach(self.kinematics, self.profile, q, side, target, iterations=iterations, seeds=IK_SEEDS,
                            retry_m=IK_TOL_M)
 
     def hand(self, q: np.ndarray, side: str, fingers: np.ndarray) -> np.ndarray:

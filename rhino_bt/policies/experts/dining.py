@@ -49,6 +49,12 @@ from rhino_bt.sim.success import STACK_TOP_Z
 log = logging.getLogger(__name__)
 
 
+PLATE_RADIUS = 0.11
+"""The plate's radius (m; rhino_bt.sim.world)."""
+PLATE_HALF_H = 0.008
+"""The plate's half thickness (m)."""
+
+
 class PickPlateFromTable(ScriptedExpert):
     """pick_plate_from_table: both hands over the plate's left and right rims, fingertips pressed on
     it, close, lift together; the right hand lets go and moves away (the plate ends in the left).
@@ -68,7 +74,7 @@ class PickPlateFromTable(ScriptedExpert):
 
     def plan(self) -> Iterator[Phase]:
         p = self.obj("plate")
-        top = p[2] + 0.008
+        top = p[2] + PLATE_HALF_H
         q = self.look(self.hand(self.hand(self.q(), "left", HAND_OPEN), "right", HAND_OPEN), p)
         for phase in self.raise_phases(q, ("left", "right")):
             q = phase.target
@@ -204,10 +210,6 @@ class PickTissue(ScriptedExpert):
         yield from self.handover_phases(q, "left", np.array([-0.10, 0.03, 0.05]))
 
 
-PLATE_RADIUS = 0.11
-"""The plate's radius (m; rhino_bt.sim.world)."""
-PLATE_HALF_H = 0.008
-"""The plate's half thickness (m)."""
 SLIDE_CLEAR_M = 0.02
 """How far outside the plate's rim the fingers slide before the hand rises (m)."""
 TOUCH_M = 0.04
