@@ -32,9 +32,12 @@ from rhino_bt.eval.rig import POLICY_KINDS, SimOptions, run_sim
 from rhino_bt.eval.safety import eval_safety_command
 from rhino_bt.eval.skills import eval_skills_command
 from rhino_bt.eval.support import progress_bar, require_sim, resolve_scenario
+from rhino_bt.intent.model.configuration import VARIANTS as INTENTION_VARIANTS
 from rhino_bt.intent.model.configuration import TrainingConfig
 from rhino_bt.intent.source import INTENTION_SOURCES, default_intention
 from rhino_bt.learn.intention import train_intention
+from rhino_bt.learn.motions import VARIANTS as MOTION_VARIANTS
+from rhino_bt.learn.motions import default_training, train_motions_command
 from rhino_bt.learn.skills import SkillTrainingConfig, train_skills_command
 from rhino_bt.record.check import check_command, info_lines, plot_episode
 from rhino_bt.record.intention import record_intention_command
@@ -297,6 +300,14 @@ examples:
       one skill, in a piece of about 110 minutes; the same command goes on
   rhino-bt train skills --scenario dining --skill pick_can --data d --size paper --device cuda
       the paper's size (ResNet-18, width 512, 4 + 7 layers), for a GPU
+  rhino-bt train motions --scenario dining --data data/dining_motions --out models/checkpoints/dining/motion.safetensors
+      the interactive-motion diffusion model of every expressive motion (one model, conditioned on
+      the intention): 30 frames of the person and of the robot's arm and hand targets in, the next
+      10 frames of targets out; the best epoch by validation loss is written to --out
+  rhino-bt train motions --scenario dining --data data/dining_motions --out runs/no_human.safetensors --variant no_human
+      the paper's baseline without human motion (--variant no_diffusion: regressing the future)
+  rhino-bt train motions --scenario dining --data d --out m.safetensors --size paper --device cuda
+      the paper's size (4 layers, batch 512), for a GPU (--size cpu, the default: 2 layers, batch 64)
 the progress bar goes to stderr; docs/intention.md and docs/skills.md have the data, the models and
 the results.
 """
@@ -305,35 +316,41 @@ the results.
 def _add_train(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "train",
-        help="train a learned part from a recorded dataset (intention: the intention transformer; skills: ACT)",
+        help="train a learned part from a recorded dataset (intention: the intention transformer; skills: ACT; "
+        "motions: the interactive-motion diffusion model)",
         description="Train a learned part of RHINO from a dataset that rhino-bt record made. Every epoch ends "
         "with a validation score, a resume file and the training curve; the same command again goes on from "
         "the last whole epoch.",
         epilog=_TRAIN_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("what", choices=("intention", "skills"),
-                   help="intention = the intention transformer; skills = the ACT policies of a scenario's skills")
+    p.add_argument("what", choices=("intention", "skills", "motions"),
+                   help="intention = the intention transformer; skills = the ACT policies of a scenario's skills; "
+                   "motions = the interactive-motion diffusion model of a scenario's expressive motions")
     p.add_argument("--data", type=Path, required=True, metavar="DIR", help="the recorded dataset")
-    p.add_argument("--out", type=Path, metavar="FILE", help="intention: the model file (.safetensors)")
-    p.add_argument("--scenario", metavar="S", help="skills: the scenario (dining, office or a file)")
+    p.add_argument("--out", type=Path, metavar="FILE", help="intention, motions: the model file (.safetensors)")
+    p.add_argument("--scenario", metavar="S", help="skills, motions: the scenario (dining, office or a file)")
     p.add_argument("--skill", action="append", default=[], metavar="K",
                    help="skills: train this skill only (repeatable; default: every ACT skill of the scenario)")
     p.add_argument("--size", choices=("cpu", "paper"), default="cpu",
                    help="skills: cpu = a small CNN and width 256, within the 30 Hz tick on 2 cores; paper = the "
-                   "paper's ResNet-18 and width 512, for a GPU (default: cpu)")
+                   "paper's ResNet-18 and width 512, for a GPU; motions: cpu = 2 encoder layers, batch 64, a guided "
+                   "sample within the tick on 2 cores; paper = the paper's 4 layers and batch 512 (default: cpu)")
     p.add_argument(
-        "--variant", choices=("full", "no_details", "last_frame"), default="full",
-        help="full = the paper's model; no_details = without the human details (the paper's ablation); "
-        "last_frame = the current frame alone through an MLP (a baseline) (default: full)",
+        "--variant", choices=tuple(dict.fromkeys((*INTENTION_VARIANTS, *MOTION_VARIANTS))), default="full",
+        help="intention: full = the paper's model; no_details = without the human details (the paper's ablation); "
+        "last_frame = the current frame alone through an MLP (a baseline); motions: full = the paper's diffusion "
+        "model; no_diffusion = the same transformer regressing the future; no_human = without the human's "
+        "motion (the paper's baselines) (default: full)",
     )
-    p.add_argument("--epochs", type=int, default=None, metavar="N", help="epochs (default: 6; skills: 20)")
+    p.add_argument("--epochs", type=int, default=None, metavar="N", help="epochs (default: 6; skills: 20; motions: 30)")
     p.add_argument("--batch-size", type=int, default=None, metavar="N",
-                   help="samples per step (default: 256; skills: 32)")
-    p.add_argument("--lr", type=float, default=None, help="peak learning rate (default: 1e-3; skills: 1e-4)")
+                   help="samples per step (default: 256; skills: 32; motions: 64, --size paper 512)")
+    p.add_argument("--lr", type=float, default=None,
+                   help="peak learning rate (default: 1e-3; skills, motions: 1e-4)")
     p.add_argument(
         "--stride", type=int, default=None, metavar="K",
-        help="one training sample every K frames per epoch, from a random offset (default: 4; skills: 2)",
+        help="one training sample every K frames per epoch, from a random offset (default: 4; skills, motions: 2)",
     )
     p.add_argument("--seed", type=int, default=0, help="initialisation, shuffles and dropout (default: 0)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where to train (default: cpu)")
@@ -351,6 +368,19 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if value <= 0:
             print(f"rhino-bt train: --{key.replace('_', '-')} must be positive, got {value}", file=sys.stderr)
             return 2
+    variants = {"intention": tuple(INTENTION_VARIANTS), "motions": tuple(MOTION_VARIANTS)}.get(args.what)
+    if variants is not None and args.variant not in variants:
+        print(f"rhino-bt train {args.what}: --variant {args.variant} is not one of {args.what}'s "
+              f"({', '.join(variants)})", file=sys.stderr)
+        return 2
+    if args.what == "motions":
+        if args.scenario is None or args.out is None:
+            print("rhino-bt train motions: give --scenario (dining, office or a scenario file) and --out FILE "
+                  "(.safetensors)", file=sys.stderr)
+            return 2
+        return train_motions_command(args.scenario, args.data, args.out, variant=args.variant, size=args.size,
+                                     training=replace(default_training(args.size, seed=args.seed), **changes),
+                                     device=args.device, threads=args.threads, max_minutes=args.max_minutes)
     if args.what == "skills":
         if args.scenario is None:
             print("rhino-bt train skills: give --scenario (dining, office or a scenario file)", file=sys.stderr)

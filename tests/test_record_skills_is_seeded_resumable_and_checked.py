@@ -7,12 +7,16 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import require_opengl
 
 from rhino_bt.cli import main
 from rhino_bt.datasets.format import MANIFEST, Manifest, open_episode
+from rhino_bt.record.skills import DONE_FRAMES
 
+RIGHT_FINGERS = slice(18, 22)
+"""The right hand's index, middle, ring and pinky in the recorded state (the profile's order)."""
 ARGS = ["record", "skills", "--scenario", "dining", "--skill", "pick_can", "--episodes", "3", "--seed", "4",
         "--interrupt-share", "0.5"]
 
@@ -48,8 +52,16 @@ def test_a_recording_lists_every_episode_with_its_outcome_and_the_interruptions_
             meta = episode.meta
             assert meta.frames == f.frames > 0
             assert episode.shape("observation.images.head") == (f.frames, 120, 160, 3)
-            label = episode["success"]
-            assert int(label.sum()) == (25 if meta.outcome == "success" else 0)  # the paper's last 25 frames
+            label = episode["success"].astype(bool)
+            if meta.outcome == "success":
+                assert label[-DONE_FRAMES:].all()  # the done state, held after the end: the check holds
+            if meta.outcome == "success" and f.skill == "pick_can":
+                first = int(np.argmax(label))
+                assert first > 0  # not at the start, the can on the table
+                fingers = episode["observation.state"][first, RIGHT_FINGERS]
+                assert fingers.mean() > 0.8  # closed on the can (open 0, closed 1.6 rad), not arriving
+            elif meta.outcome != "success":
+                assert not label.any()
             assert meta.person < 50 and meta.layout < 1000  # training seeds only
         if f.skill == "place_can":
             assert meta.reverse_of == "pick_can"

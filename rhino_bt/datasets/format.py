@@ -28,8 +28,9 @@ LeRobot names them where LeRobot has a name (``observation.state``, ``observatio
 - ``observation.human.hand_points`` (N, 10, 3) float32, robot base frame;
 - ``observation.occupancy`` (N, V) int8: each scenario variable's value as an index into its
   value list (the ``occupancy_values`` attribute);
-- skills: ``success`` (N,) uint8, the paper's success label: 1 on the last frames of a
-  successful episode (25; 10 for the stamp skills), else 0;
+- skills: ``success`` (N,) uint8, the paper's success label: 1 on the frames of a successful
+  episode at which the skill's success check holds (the done state held 25 ticks after its
+  end among them, :mod:`rhino_bt.record.skills`), else 0;
 - skills: ``offer`` (N,) int8, the simulation's stand-in for what a person sees of a hand-over
   (the robot holding an object out, still: ``World.offer``) as an index into the
   ``extra.offer_objects`` attribute, -1 for none; replays say it again, policies never read it;

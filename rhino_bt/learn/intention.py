@@ -18,7 +18,6 @@ the CPU, NCCL on GPUs) and the first one scores, saves and draws.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections.abc import Mapping
@@ -29,9 +28,7 @@ from typing import Any, TextIO
 import numpy as np
 import torch
 import torch.nn.functional as F
-from tqdm import tqdm
 
-from rhino_bt.datasets.format import Manifest
 from rhino_bt.eval.metrics import mean_ap, per_class_ap
 from rhino_bt.eval.plots import draw_curves
 from rhino_bt.intent.model.configuration import TrainingConfig, default_config
@@ -41,15 +38,22 @@ from rhino_bt.intent.model.modeling import IntentionModel, build_model
 from rhino_bt.intent.model.predict import predict_windows
 from rhino_bt.intent.model.storage import save_model
 from rhino_bt.learn.run import (
+    Best,
     Distributed,
-    cosine_lr,
+    EpochSteps,
+    Schedule,
     curve_path,
     data_digest,
+    epoch_generator,
+    epoch_order,
     load_resume,
     out_of_time,
     resume_path,
+    resumed_history,
+    run_record,
     save_resume,
     training_device,
+    update,
 )
 
 RESUME_KIND = "intention-training"
@@ -113,60 +117,44 @@ def train_intention(
     torch.manual_seed(training.seed)
     model = build_model(config).to(dev)
     optimizer = torch.optim.AdamW(model.parameters(), lr=training.lr, weight_decay=training.weight_decay)
-    history: list[dict[str, float]] = []
     resume = resume_path(out)
     identity = {"config": config.to_json(), "training": training.to_json(), "data": data_digest(data)}
     resumed = load_resume(resume, RESUME_KIND, identity, model, optimizer, ("config", "training", "data"))
     if resumed is not None:
-        history = resumed.history
         norm = Normalisation.from_json(resumed.documents["normalisation"])
-        if dist.main:
-            print(f"{out}: resuming after epoch {len(history)} of {training.epochs}", file=stream)
+    history = resumed_history(resumed, out, training.epochs, dist, stream)
     net = dist.wrap(model, dev)
 
     body_np, details_np = train.inputs(norm)
     body, details = torch.as_tensor(body_np, device=dev), torch.as_tensor(details_np, device=dev)
     vb, vd = (torch.as_tensor(a, device=dev) for a in val.inputs(norm))
     labels = torch.as_tensor(train.label, device=dev)
-    per_epoch = math.ceil(len(train) / training.stride)
-    steps_per_epoch = math.ceil(per_epoch / training.batch_size)
-    total_steps = steps_per_epoch * training.epochs
-    local_batch = max(1, training.batch_size // dist.world)
-    best = max((h["val_map"] for h in history), default=-1.0)
+    schedule = Schedule.of(len(train), training.stride, training.batch_size, training.epochs, training.warmup_steps)
+    best = Best.of(history, "val_map", larger=True)
 
     for epoch in range(len(history), training.epochs):
         epoch_started = time.monotonic()
-        rng = np.random.default_rng([training.seed, epoch])
-        ends = np.arange(int(rng.integers(training.stride)), len(train), training.stride)
-        ends = ends[rng.permutation(len(ends))]
-        torch.manual_seed(training.seed * 100_003 + epoch * 7919 + dist.rank)
+        ends = epoch_order(np.arange(len(train)), training.seed, epoch, training.stride)
+        epoch_generator(training.seed, epoch, dist)  # torch's own draws: the features' noise, the dropout
         net.train()
-        losses = []
-        bar = tqdm(range(0, len(ends), training.batch_size), desc=f"epoch {epoch + 1}/{training.epochs}",
-                   unit="batch", file=stream, disable=not dist.main, leave=False, dynamic_ncols=True)
-        for k, i in enumerate(bar):
-            batch = ends[i:i + training.batch_size][dist.rank * local_batch:(dist.rank + 1) * local_batch]
-            if not len(batch):
-                batch = ends[i:i + 1]
+        losses: list[float] = []
+        steps = EpochSteps(ends, training.batch_size, dist, f"epoch {epoch + 1}/{training.epochs}", stream, every=20)
+        for k, batch in steps:
             idx = torch.as_tensor(train.window_index(batch, config.window), device=dev)
             b, d = body[idx], details[idx]
             if training.features_noise > 0:
                 b = b + training.features_noise * torch.randn_like(b)
                 d = d + training.features_noise * torch.randn_like(d)
-            for group in optimizer.param_groups:
-                group["lr"] = cosine_lr(epoch * steps_per_epoch + k, total_steps, training.lr, training.warmup_steps)
+            schedule.apply(optimizer, epoch, k, training.lr)
             loss = F.cross_entropy(net(b, d), labels[idx[:, -1]])
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()  # type: ignore[no-untyped-call]
-            torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-            optimizer.step()
+            update(optimizer, loss, model.parameters(), 1.0)
             losses.append(loss.item())
-            if k % 20 == 0:
-                bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
-        bar.close()
+            steps.show(k, losses)
         if not dist.main:
             dist.barrier()
             history.append({"epoch": epoch + 1})
+            if dist.main_says(False):  # the main process's --max-minutes
+                break
             continue
         val_loss, val_map = _score(model, val, vb, vd)
         seconds = time.monotonic() - epoch_started
@@ -174,14 +162,13 @@ def train_intention(
                         "val_map": val_map, "seconds": seconds})
         print(f"epoch {epoch + 1}/{training.epochs}: train loss {np.mean(losses):.4f}, val loss {val_loss:.4f}, "
               f"val mAP {val_map:.4f} ({seconds:.0f} s)", file=stream, flush=True)
-        if val_map > best:
-            best = val_map
+        if best.improves(val_map):
             save_model(out, model, norm, _record(data, variant, model, training, history, dist, device))
         save_resume(resume, RESUME_KIND, identity, model, optimizer, history, {"normalisation": norm.to_json()})
         draw_curves(history, curve_path(out), f"intention model ({variant}) on {data.name}: {len(train)} training "
                     f"frames, {len(val)} validation frames")
         dist.barrier()
-        if out_of_time(started, max_minutes, epoch, training.epochs, out, stream):
+        if dist.main_says(out_of_time(started, max_minutes, epoch, training.epochs, out, stream)):
             break
     dist.stop()
     return history
@@ -189,11 +176,4 @@ def train_intention(
 
 def _record(data: Path, variant: str, model: IntentionModel, training: TrainingConfig,
             history: list[dict[str, float]], dist: Distributed, device: str) -> Mapping[str, Any]:
-    manifest = Manifest.load(data)
-    return {
-        "variant": variant, "data": str(data), "data_commit": manifest.commit, "data_command": dict(manifest.command),
-        "training": asdict(training), "history": history, "processes": dist.world, "device": device,
-        "threads": torch.get_num_threads(), "torch": torch.__version__, "seconds": sum(h.get("seconds", 0.0)
-                                                                                     for h in history),
-        "parameters": sum(p.numel() for p in model.parameters()),
-    }
+    return {"variant": variant, **run_record(data, model, asdict(training), history, dist, device)}

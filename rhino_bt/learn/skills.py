@@ -25,7 +25,6 @@ each process trains on its share of every batch.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -35,22 +34,27 @@ from typing import Any, TextIO
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
-from rhino_bt.datasets.format import Manifest
 from rhino_bt.errors import RhinoError, did_you_mean
 from rhino_bt.eval.plots import draw_curves
 from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.learn.run import (
+    Best,
     Distributed,
-    cosine_lr,
+    EpochSteps,
+    Schedule,
     curve_path,
     data_digest,
+    epoch_generator,
+    epoch_order,
     load_resume,
     out_of_time,
     resume_path,
+    resumed_history,
+    run_record,
     save_resume,
     training_device,
+    update,
 )
 from rhino_bt.learn.skill_frames import SkillFrames
 from rhino_bt.policies.act.augment import AugmentConfig, augment_images
@@ -233,54 +237,38 @@ def train_skill(
     identity = {"config": config.to_dict(), "training": asdict(training), "data": data_digest(data),
                 "skill": skill_name}
     resume = resume_path(out)
-    history: list[dict[str, float]] = []
     resumed = load_resume(resume, RESUME_KIND, identity, model, optimizer, ("config", "training", "data", "skill"))
     if resumed is not None:
-        history = resumed.history
         norm = ACTNormalisation.from_dict(resumed.documents["normalisation"])
-        if dist.main:
-            print(f"{out}: resuming after epoch {len(history)} of {training.epochs}", file=stream)
+    history = resumed_history(resumed, out, training.epochs, dist, stream)
     net = dist.wrap(model, dev)
     batches, val_batches = _Batches(train, norm, config, dev), _Batches(val, norm, config, dev)
     augment = AugmentConfig() if training.augment else None
-    per_epoch = math.ceil(len(train.anchors) / training.stride)
-    steps_per_epoch = math.ceil(per_epoch / training.batch_size)
-    total_steps = steps_per_epoch * training.epochs
-    local_batch = max(1, training.batch_size // dist.world)
-    best = min((h["val_loss"] for h in history if "val_loss" in h), default=math.inf)
+    schedule = Schedule.of(len(train.anchors), training.stride, training.batch_size, training.epochs,
+                           training.warmup_steps)
+    best = Best.of(history, "val_loss")
 
     for epoch in range(len(history), training.epochs):
         epoch_started = time.monotonic()
-        rng = np.random.default_rng([training.seed, epoch])
-        order = train.anchors[int(rng.integers(training.stride))::training.stride]
-        order = order[rng.permutation(len(order))]
-        generator = torch.Generator().manual_seed(training.seed * 100_003 + epoch * 7919 + dist.rank)
-        torch.manual_seed(training.seed * 100_003 + epoch * 7919 + dist.rank)
+        order = epoch_order(train.anchors, training.seed, epoch, training.stride)
+        generator = epoch_generator(training.seed, epoch, dist)  # the augmentation; torch's own: the dropout
         net.train()
         parts: dict[str, list[float]] = {"loss": [], "l1": [], "kl": [], "success": []}
-        bar = tqdm(range(0, len(order), training.batch_size), desc=f"{skill_name} epoch {epoch + 1}/{training.epochs}",
-                   unit="batch", file=stream, disable=not dist.main, leave=False, dynamic_ncols=True)
-        for k, i in enumerate(bar):
-            index = order[i:i + training.batch_size][dist.rank * local_batch:(dist.rank + 1) * local_batch]
-            if not len(index):
-                index = order[i:i + 1]
-            for group in optimizer.param_groups:
-                group["lr"] = cosine_lr(epoch * steps_per_epoch + k, total_steps, group["peak"],
-                                        training.warmup_steps)
+        steps = EpochSteps(order, training.batch_size, dist, f"{skill_name} epoch {epoch + 1}/{training.epochs}",
+                           stream)
+        for k, index in steps:
+            schedule.apply(optimizer, epoch, k)  # each group's own peak: the backbone's may differ
             loss, terms = net(batches.batch(index, augment, generator))
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
-            optimizer.step()
+            update(optimizer, loss, model.parameters(), 10.0)
             parts["loss"].append(float(loss.detach()))
             for name in ("l1", "kl", "success"):
                 parts[name].append(terms[name])
-            if k % 10 == 0:
-                bar.set_postfix(loss=f"{np.mean(parts['loss'][-10:]):.3f}")
-        bar.close()
+            steps.show(k, parts["loss"])
         if not dist.main:
             dist.barrier()
             history.append({"epoch": epoch + 1})
+            if dist.main_says(False):  # the main process's --max-minutes
+                break
             continue
         scores = _score(model, val_batches, max(training.batch_size, 64))
         val_loss = scores["val_l1"] + config.success_weight * scores["val_success"]
@@ -292,15 +280,14 @@ def train_skill(
         print(f"{skill_name} epoch {epoch + 1}/{training.epochs}: train loss {np.mean(parts['loss']):.4f}, "
               f"val L1 {scores['val_l1']:.4f}, val success CE {scores['val_success']:.4f} "
               f"(accuracy {scores['val_success_acc']:.3f}) ({seconds:.0f} s)", file=stream, flush=True)
-        if val_loss < best:
-            best = val_loss
+        if best.improves(val_loss):
             save_act(out, model, norm, skill=skill_name, state_joints=joints, action_joints=joints, views=train.specs,
                      training=_record(data, skill_name, size, model, train, val, training, history, dist, device))
         save_resume(resume, RESUME_KIND, identity, model, optimizer, history, {"normalisation": norm.to_dict()})
         draw_curves(history, curve_path(out), f"ACT {skill_name} on {data.name}: {train.episodes} training episodes "
                     f"({len(train)} frames), {val.episodes} validation", score="val_success_acc")
         dist.barrier()
-        if out_of_time(started, max_minutes, epoch, training.epochs, out, stream):
+        if dist.main_says(out_of_time(started, max_minutes, epoch, training.epochs, out, stream)):
             break
     dist.stop()
     return history
@@ -309,14 +296,10 @@ def train_skill(
 def _record(data: Path, skill: str, size: str, model: ACTPolicy, train: SkillFrames, val: SkillFrames,
             training: SkillTrainingConfig, history: list[dict[str, float]], dist: Distributed, device: str
             ) -> Mapping[str, Any]:
-    manifest = Manifest.load(data)
     return {
-        "skill": skill, "size": size, "data": str(data), "data_commit": manifest.commit,
-        "data_command": dict(manifest.command), "episodes": {"train": train.episodes, "validation": val.episodes},
-        "frames": {"train": len(train), "validation": len(val)}, "training": asdict(training), "history": history,
-        "processes": dist.world, "device": device, "threads": torch.get_num_threads(), "torch": torch.__version__,
-        "seconds": sum(h.get("seconds", 0.0) for h in history),
-        "parameters": sum(p.numel() for p in model.parameters()),
+        "skill": skill, "size": size, "episodes": {"train": train.episodes, "validation": val.episodes},
+        "frames": {"train": len(train), "validation": len(val)},
+        **run_record(data, model, asdict(training), history, dist, device),
     }
 
 

@@ -78,9 +78,6 @@ class SimSkill:
         human: the human's part, or None.
         reach: what the reach stand-in goes toward (``table`` when not said).
         motion: an expressive motion (mirrors the human; ends when the human stops).
-        success_frames: how many last frames of a successful demonstration carry the success
-            label a learned policy is trained to signal (the paper's: 25; 10 for the stamp's
-            skills, whose end is short).
     """
 
     name: str
@@ -89,7 +86,6 @@ class SimSkill:
     human: HumanPart | None = None
     reach: str = "table"
     motion: bool = False
-    success_frames: int = 25
 
 
 _SKILLS: dict[str, SimSkill] = {}

@@ -16,9 +16,19 @@ perturbation, in or out of distribution:
 
 Every episode is written, whatever its outcome: a failed or timed-out demonstration is kept
 and marked (``outcome``, ``success``, ``check_held``), never dropped, and so is a start that
-could not be reached (``no_start``, no frames). The success label (``success``) is 1 on the last
-frames of a successful episode: 25, and 10 for the stamp's skills (the skill's record,
-:attr:`~rhino_bt.policies.sim_skills.SimSkill.success_frames`).
+could not be reached (``no_start``, no frames).
+
+The success label (``success``) marks what the simulation's success check confirms, never a
+count of frames before the end:
+
+- a successful episode goes on for :data:`DONE_FRAMES` ticks after the skill's end (the paper's
+  25 last frames), the robot holding its last target: the done state, as the person teaching
+  the paper's robot held it before stopping the recording;
+- the label is 1 on every frame at which the skill's success check holds (those frames, and any
+  before the end where it already held), 0 elsewhere and in every unsuccessful episode. The
+  check holds from the tick the skill ends (a pick: the can 3 cm up, at the palm). A label on
+  the last 25 frames before the end, as at first, fell on the fingers closing at the can, and
+  the learned success head ended pick_can with the open hand at the can, before any grasp.
 
 Episode ``i`` of a recording with seed ``s`` draws its seeds from ``numpy.random.default_rng([s,
 skill, i])``: layouts below 1000 and people below 50, the training seeds
@@ -45,8 +55,9 @@ from rhino_bt.eval.support import require_sim, resolve_scenario, scenario_path
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.record.frames import FrameRecorder, occupancy_values
 from rhino_bt.record.runner import TaskWorker, new_manifest, record_tasks
+from rhino_bt.runtime.loop import TickFrame
 from rhino_bt.scenario import Scenario, SkillKind, SkillResult
-from rhino_bt.signals import CameraSpec
+from rhino_bt.signals import CameraSpec, Command
 from rhino_bt.sim.perception import SCENARIO_OBJECTS
 from rhino_bt.sim.success import SkillStart
 
@@ -54,6 +65,8 @@ DEFAULT_VIEWS = (CameraSpec(),)
 """The views recorded by default: the head camera's robot-object region at 120 x 160, colour."""
 INTERRUPT_AT = (0.2, 0.8)
 """When an interrupted episode is cut: this range of the skill's nominal duration."""
+DONE_FRAMES = 25
+"""Ticks a successful episode goes on after its end, the robot holding its last target (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -129,15 +142,20 @@ def _run_and_write(
     recorder = FrameRecorder(rig.scenario, objects)
     offerable = sorted(rig.world.objects)
     offers: list[int] = []
+    checks: list[bool] = []
+    record = SKILLS[skill]
+    last: list[TickFrame] = []
 
-    def note_offer(_frame: object) -> None:
+    def note(frame: TickFrame | None) -> None:
         # the expert's "held out" signal to the simulated person (World.offer): a replay says it again
         offers.append(next((i for i, name in enumerate(offerable) if rig.world.offered_now(name)), -1))
+        checks.append(bool(record.success(rig.world, start)))
+        if frame is not None:
+            last[:] = [frame]
 
     start_skill(rig, skill)
     start = SkillStart.capture(rig.world)
-    outcome = run_skill(rig, skill, max_s=max_s, observers=[recorder, note_offer])
-    record = SKILLS[skill]
+    outcome = run_skill(rig, skill, max_s=max_s, observers=[recorder, note])
     check_held = bool(record.success(rig.world, start))
     result = outcome.run.result if outcome.run is not None else None
     if max_s is not None and result is None:
@@ -148,10 +166,18 @@ def _run_and_write(
         word = "timeout"
     else:
         word = "failed"
+    if word == "success" and last:
+        backend = rig.backend
+        done = Command(np.asarray(last[0].command.q).copy(), source=skill)
+        occupancy = last[0].tree.planner.occupancy.as_dict()
+        for _ in range(DONE_FRAMES):  # the done state, held (module docstring)
+            obs = backend.read(backend.t)
+            command = rig.command_filter.apply(done, obs.robot.q, backend.t)
+            recorder.add(backend.t, obs, command, occupancy)
+            note(None)
+            backend.write(command)
     arrays = recorder.arrays(rig.profile.n_joints)
-    label = np.zeros(len(recorder), np.uint8)
-    if word == "success":
-        label[-record.success_frames:] = 1
+    label = np.array(checks, np.uint8) if word == "success" else np.zeros(len(recorder), np.uint8)
     arrays["success"] = label
     arrays["offer"] = np.array(offers, np.int8)
     meta = _meta(

@@ -9,9 +9,10 @@ configuration as JSON (:meth:`ACTConfig.to_dict`), so a file says by itself what
 
 Two sizes are named:
 
-- :func:`cpu_config`: a policy that predicts a chunk in about 10 ms on one CPU thread (a small
-  strided CNN of about 0.4 M parameters, width 256, 3 encoder layers, 1 decoder layer: a fourth
-  encoder layer, ACT's count, costs another 1.5 ms for the 82 tokens of one 120x160 view);
+- :func:`cpu_config`: a policy that predicts a chunk in about 7.5 ms on one CPU thread (a small
+  strided CNN of about 0.4 M parameters, width 256, 2 encoder layers, 1 decoder layer: each
+  further encoder layer, to ACT's 4, costs the 82 tokens of one 120x160 view about 1.4 ms on
+  one thread, and the learned tick's thinking must stay within 16 ms);
 - :func:`paper_config`: the paper's GPU size (a ResNet-18, width 512, feed-forward 3200,
   4 encoder and 7 decoder layers).
 
@@ -92,7 +93,7 @@ class ACTConfig:
     n_heads: int = 8
     dim_feedforward: int = 1024
     feedforward_activation: str = "relu"
-    n_encoder_layers: int = 3
+    n_encoder_layers: int = 2
     n_decoder_layers: int = 1
     pre_norm: bool = False
     dropout: float = 0.1
@@ -183,9 +184,9 @@ class ACTConfig:
 
 def cpu_config(state_dim: int, action_dim: int, views: Sequence[str] = ("head",),
                image_size: tuple[int, int] = (120, 160), **changes: Any) -> ACTConfig:
-    """The CPU size: a small strided CNN, width 256, 8 heads, feed-forward 1024, 3 encoder layers
-    (one fewer than ACT's, for the tick's time budget), 1 decoder layer (the original's 7 had
-    only their first used), a 2-layer VAE encoder; about 5.5 M parameters at 13 joints.
+    """The CPU size: a small strided CNN, width 256, 8 heads, feed-forward 1024, 2 encoder layers
+    (two fewer than ACT's, for the tick's time budget), 1 decoder layer (the original's 7 had
+    only their first used), a 2-layer VAE encoder; about 4.7 M parameters at 13 joints.
 
     Args:
         state_dim: width of the joint state.
@@ -203,7 +204,7 @@ def cpu_config(state_dim: int, action_dim: int, views: Sequence[str] = ("head",)
     return ACTConfig(**{
         "state_dim": state_dim, "action_dim": action_dim, "image_views": tuple(views), "image_size": image_size,
         "vision_backbone": "small_cnn", "dim_model": 256, "n_heads": 8, "dim_feedforward": 1024,
-        "n_encoder_layers": 3, "n_decoder_layers": 1, "n_vae_encoder_layers": 2, **changes,
+        "n_encoder_layers": 2, "n_decoder_layers": 1, "n_vae_encoder_layers": 2, **changes,
     })
 
 

@@ -369,12 +369,12 @@ class StampPaper(ScriptedExpert):
 
 
 SKILLS = register_all(
-    SimSkill("stamp_paper", StampPaper, success.stamp_paper, reach="paper", success_frames=10),
+    SimSkill("stamp_paper", StampPaper, success.stamp_paper, reach="paper"),
     SimSkill("pick_can", PickCan, success.pick_can, reach="can"),
     SimSkill("place_can", PlaceCan, success.place_can, reach="table"),
     SimSkill("pick_sponge", PickSponge, success.pick_sponge, reach="sponge"),
     SimSkill("place_sponge", PlaceSponge, success.place_sponge, reach="table"),
-    SimSkill("pick_stamp", PickStamp, success.pick_stamp, reach="stamp", success_frames=10),
-    SimSkill("place_stamp", PlaceStamp, success.place_stamp, reach="table", success_frames=10),
+    SimSkill("pick_stamp", PickStamp, success.pick_stamp, reach="stamp"),
+    SimSkill("place_stamp", PlaceStamp, success.place_stamp, reach="table"),
 )
 """This module's skills: expert, success check, the human's part, what the stand-in reaches for."""
