@@ -25,7 +25,12 @@ def test_a_minute_of_a_person_shows_many_intentions_labelled_per_frame(tmp_path:
     assert meta.frames == 1800  # one minute at 30 Hz
     head = [meta.joint_names.index(name) for name in ("head_yaw_joint", "head_pitch_joint")]
     arms = [k for k in range(len(meta.joint_names)) if k not in head]
-    assert np.ptp(state[:, arms], axis=0).max() == 0.0  # the arms stand at the idle pose
+    empty = meta.occupancy_variables.index("left"), meta.occupancy_variables.index("right")
+    holds = (occupancy[:, empty[0]] != 0) | (occupancy[:, empty[1]] != 0)  # value 0: "empty"
+    rest = state[~holds][:, arms]
+    assert np.ptp(rest, axis=0).max() == 0.0  # arms that hold nothing stand at the idle pose
+    carried = np.abs(state[holds][:, arms] - rest[0]).max(axis=1) > 0.05
+    assert carried.any() and not carried.all()  # a holding arm at rest, or over the table
     assert np.ptp(state[:, head[0]]) > 0.5 and state[:, head[1]].min() < 0.5  # the head looks about, up to the face
     shown = {meta.classes[i] for i in np.unique(labels)}
     assert "idle" in shown and len(shown) >= 6  # idle and many gestures in one minute
