@@ -31,7 +31,7 @@ import math
 import os
 import time
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -70,6 +70,8 @@ class Distributed:
     rank: int = 0
     world: int = 1
     local_rank: int = 0
+    device: torch.device = field(default_factory=lambda: torch.device("cpu"))
+    """Where the job's collective operations run (set by :meth:`start`)."""
 
     @classmethod
     def from_environment(cls) -> Distributed:
@@ -84,7 +86,7 @@ class Distributed:
 
     def start(self, device: torch.device) -> None:
         """Join the job's process group (nothing for one process alone)."""
-        self._device = device
+        self.device = device
         if self.world > 1:
             torch.distributed.init_process_group("nccl" if device.type == "cuda" else "gloo")
 
@@ -96,7 +98,7 @@ class Distributed:
         """
         if self.world == 1:
             return flag
-        value = torch.tensor([int(flag)], device=getattr(self, "_device", torch.device("cpu")))
+        value = torch.tensor([int(flag)], device=self.device)
         torch.distributed.broadcast(value, src=0)
         return bool(value.item())
 
