@@ -41,7 +41,7 @@ from rhino_bt.baseline import AlgorithmOneMachine
 from rhino_bt.compile import compile_tree
 from rhino_bt.datasets.format import TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW
 from rhino_bt.eval.episode import prepare_start, run_skill, start_skill
-from rhino_bt.eval.rig import SimOptions, build_rig, run_sim
+from rhino_bt.eval.rig import SimOptions, SimRig, build_rig, run_sim
 from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.intent.debouncer import IntentReading
 from rhino_bt.intent.learned import learned_source
@@ -53,15 +53,21 @@ from rhino_bt.policies.act.modeling import ACTPolicy
 from rhino_bt.policies.act.policy import ACTSkillPolicy
 from rhino_bt.policies.act.storage import ACTNormalisation, LoadedACT
 from rhino_bt.policies.base import Policy, checkpoint_path
+from rhino_bt.policies.diffusion import MotionDiffusion
+from rhino_bt.policies.diffusion import cpu_config as motion_cpu_config
+from rhino_bt.policies.diffusion.policy import DiffusionMotionPolicy
+from rhino_bt.policies.diffusion.storage import LoadedMotionModel, human_dim, motion_inputs
 from rhino_bt.policies.joints import skill_joints
+from rhino_bt.policies.learned import LearnedPolicies
 from rhino_bt.policies.standin import DryPolicies
 from rhino_bt.robots import h1
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.robots.kinematics import H1Kinematics
+from rhino_bt.runtime.clock import WallClock
 from rhino_bt.runtime.loop import Tickable
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
-from rhino_bt.scenario import SafetyParams, Scenario, Script
+from rhino_bt.scenario import IntentionEvent, SafetyParams, Scenario, Script, Skill, motion_intentions
 from rhino_bt.signals import CameraSpec, Command, Observation
 
 TARGET_TREE_P99_US = 300.0
@@ -766,6 +772,105 @@ def measure_learned(scenario_name: str = "dining", skill: str = "pick_can", epis
     return LearnedLoop(scenario.id, skill, trained, decide, whole)
 
 
+TARGET_MOTION_GROWTH_MS = 2.0
+"""While a generated motion plays, the tick's p99 may grow by at most this over the expert's."""
+TARGET_GENERATION_MS = 250.0
+"""One guided DDIM generation's median, within the 333 ms between two at 3 Hz."""
+
+
+@dataclass(frozen=True)
+class MotionLoop:
+    """30 Hz ticks on the wall clock with the learned intention and a motion playing, by its expert
+    and by the motion diffusion model (generating on its worker thread meanwhile).
+
+    Args:
+        scenario: the scenario.
+        motion: the motion skill.
+        trained: whether the model was the scenario's checkpoint (else untrained weights of
+            the CPU size: the same cost).
+        expert_ms: each tick's thinking (intention model, tree, policy, filter) with the expert.
+        learned_ms: the same with the diffusion policy.
+        generation_ms: each generation's time on the worker.
+        held_ticks: ticks the playback held the last target for a late generation.
+        sampling_steps: the model's DDIM steps.
+    """
+
+    scenario: str
+    motion: str
+    trained: bool
+    sampling_steps: int
+    expert_ms: list[float]
+    learned_ms: list[float]
+    generation_ms: list[float]
+    held_ticks: int
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON form: the percentiles."""
+        def stats(values: list[float]) -> dict[str, float]:
+            return {"p50": float(np.percentile(values, 50)), "p99": float(np.percentile(values, 99)),
+                    "max": float(max(values)), "n": len(values)}
+        return {"scenario": self.scenario, "motion": self.motion, "trained": self.trained,
+                "sampling_steps": self.sampling_steps, "expert_ms": stats(self.expert_ms),
+                "learned_ms": stats(self.learned_ms),
+                "generation_ms": stats(self.generation_ms), "held_ticks": self.held_ticks,
+                "target_growth_ms": TARGET_MOTION_GROWTH_MS, "target_generation_ms": TARGET_GENERATION_MS}
+
+
+def measure_motion(scenario_name: str = "dining", motion: str = "wave", episodes: int = 3,
+                   hold_s: float = 5.0) -> MotionLoop:
+    """Play ``motion`` for a person showing its gesture, by the expert and by the diffusion model,
+    on the wall clock, on held-out layouts and people, timing each tick.
+
+    The scenario's motion checkpoint is used when it exists; otherwise an untrained model of the
+    CPU size (:func:`~rhino_bt.policies.diffusion.cpu_config`), whose cost is the same.
+    """
+    scenario = resolve_scenario(scenario_name)
+    spec = scenario.skills[motion]
+    path = checkpoint_path(scenario, spec)
+    trained = path is not None and path.is_file()
+    gesture = motion_intentions(scenario)[motion]
+    runs: dict[str, list[float]] = {"experts": [], "learned": []}
+    generation: list[float] = []
+    held, steps = 0, 0
+    for i in range(episodes):
+        for kind in runs:
+            rig = build_rig(scenario, layout=TRAIN_LAYOUTS_BELOW + i, person=TRAIN_PEOPLE_BELOW + i, perturb=1,
+                            holding={})
+            if not prepare_start(rig, motion):
+                continue
+            rig.play([IntentionEvent(0.0, gesture, hold_s=hold_s)])
+            policy: Policy
+            if kind == "experts":
+                policy = rig.policies("experts").policy_for(spec)
+            else:
+                policy = _motion_policy(rig, spec, gesture, trained)
+            outcome = run_skill(rig, motion, policy=policy, source=learned_source(scenario), clock=WallClock())
+            if outcome.summary is not None:
+                runs[kind].extend(outcome.summary.decide_ms.tolist())
+            if isinstance(policy, DiffusionMotionPolicy):
+                generation.extend(policy.generation_ms)
+                held += policy.waited
+                steps = policy.loaded.config.sampling_steps
+    if not runs["learned"] or not generation:
+        raise RuntimeError(f"bench --learned: no episode of {motion} could start")
+    return MotionLoop(scenario.id, motion, trained, steps, runs["experts"], runs["learned"], generation, held)
+
+
+def _motion_policy(rig: SimRig, spec: Skill, gesture: str, trained: bool) -> DiffusionMotionPolicy:
+    """The robot's form of the motion policy (a late generation held through, never awaited)."""
+    if trained:
+        factory = LearnedPolicies(rig.scenario, rig.profile, rig.policies("experts"), only=(spec.name,))
+        policy = factory.policy_for(spec)
+        assert isinstance(policy, DiffusionMotionPolicy)
+        return policy
+    inputs = motion_inputs(rig.scenario, rig.profile)
+    config = motion_cpu_config(human_dim(inputs.occupancy_dim), len(inputs.joints), inputs.occupancy_dim,
+                               len(inputs.classes))
+    model = MotionDiffusion(config).eval()
+    loaded = LoadedMotionModel(model, config, model.normalisation, inputs, {}, Path("untrained"))
+    return DiffusionMotionPolicy(loaded, rig.profile, spec, gesture, lockstep=False)
+
+
 def bench_learned_command(args: argparse.Namespace) -> int:
     """``rhino-bt bench --learned``: one 30 Hz tick with the intention model and an ACT leaf active.
 
@@ -789,6 +894,24 @@ def bench_learned_command(args: argparse.Namespace) -> int:
         f"  whole tick (+ head camera rendering and physics): p50 {w['p50']:.2f} ms  p99 {w['p99']:.2f} ms  "
         f"(the 30 Hz deadline: {DEADLINE_MS:.1f} ms)"
     )
+    motion = measure_motion()
+    m = motion.as_dict()
+    e, learned, g = m["expert_ms"], m["learned_ms"], m["generation_ms"]
+    assert isinstance(e, dict) and isinstance(learned, dict) and isinstance(g, dict)
+    growth = learned["p99"] - e["p99"]
+    weights = "its trained checkpoint" if motion.trained else "untrained weights of the CPU size (the same cost)"
+    print(
+        f"  {motion.motion} on the wall clock, by its expert and by the motion diffusion model ({weights}):\n"
+        f"    thinking with the expert: p50 {e['p50']:.2f} ms  p99 {e['p99']:.2f} ms ({e['n']} ticks)\n"
+        f"    thinking with the generated motion: p50 {learned['p50']:.2f} ms  p99 {learned['p99']:.2f} ms "
+        f"({learned['n']} ticks): p99 {growth:+.2f} ms, target <= +{TARGET_MOTION_GROWTH_MS:g} ms  "
+        f"{'PASS' if growth <= TARGET_MOTION_GROWTH_MS else 'MISS'}\n"
+        f"    one generation (DDIM {motion.sampling_steps} steps with guidance, on its worker thread): "
+        f"p50 {g['p50']:.1f} ms  p99 {g['p99']:.1f} ms  target p50 <= {TARGET_GENERATION_MS:g} ms  "
+        f"{'PASS' if g['p50'] <= TARGET_GENERATION_MS else 'MISS'}; the playback held {motion.held_ticks} ticks"
+    )
+    figures["motion"] = m
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
     return 0
+

@@ -32,7 +32,9 @@ CHECKPOINT_FORMAT = "1"
 """The version of this layout of tensors and metadata."""
 
 
-TRAINED_BY: dict[str, str] = {"intention": "rhino-bt train intention", "act": "rhino-bt train skills"}
+TRAINED_BY: dict[str, str] = {"intention": "rhino-bt train intention", "act": "rhino-bt train skills",
+                              "motion-diffusion": "rhino-bt train motions",
+                              "motion-encoder": "rhino-bt train motion-encoder"}
 """The command that makes a checkpoint of each kind (for the errors' hints)."""
 
 

@@ -28,7 +28,10 @@ from rhino_bt.errors import RhinoError, ScenarioError
 from rhino_bt.eval.demos import eval_demos_command
 from rhino_bt.eval.experts import eval_experts_command
 from rhino_bt.eval.intention import eval_intention_command, span
-from rhino_bt.eval.rig import POLICY_KINDS, SimOptions, run_sim
+from rhino_bt.eval.motion import SAMPLES as MOTION_SAMPLES
+from rhino_bt.eval.motion import eval_motion_command, evaluation_splits
+from rhino_bt.eval.motion_video import motion_videos
+from rhino_bt.eval.rig import MOTION_POLICIES, POLICY_KINDS, SimOptions, run_sim
 from rhino_bt.eval.safety import eval_safety_command
 from rhino_bt.eval.skills import eval_skills_command
 from rhino_bt.eval.support import progress_bar, require_sim, resolve_scenario
@@ -36,6 +39,8 @@ from rhino_bt.intent.model.configuration import VARIANTS as INTENTION_VARIANTS
 from rhino_bt.intent.model.configuration import TrainingConfig
 from rhino_bt.intent.source import INTENTION_SOURCES, default_intention
 from rhino_bt.learn.intention import train_intention
+from rhino_bt.learn.motion_encoder import EncoderTrainingConfig, train_motion_encoder_command
+from rhino_bt.learn.motion_frames import MotionFrames
 from rhino_bt.learn.motions import VARIANTS as MOTION_VARIANTS
 from rhino_bt.learn.motions import default_training, train_motions_command
 from rhino_bt.learn.skills import SkillTrainingConfig, train_skills_command
@@ -44,6 +49,7 @@ from rhino_bt.record.intention import record_intention_command
 from rhino_bt.record.motions import record_motions_command
 from rhino_bt.record.skills import record_skills_command
 from rhino_bt.render import render_command
+from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.robot_session import dry_run_h1, run_h1
 from rhino_bt.runtime.session import run_dry, script_for
 from rhino_bt.scenario import Script
@@ -108,7 +114,8 @@ examples:
   rhino-bt bench --json out.json # the same figures, saved
   rhino-bt bench --sim           # the simulation against real time, headless and with --video
   rhino-bt bench --dds           # LowCmd -> LowState round trip through sim-bridge on loopback
-  rhino-bt bench --learned       # one tick with the intention model and an ACT skill, vs 33.3 ms
+  rhino-bt bench --learned       # one tick with the intention model and an ACT skill, vs 33.3 ms;
+                                 # a generated motion beside its expert
 """
 
 
@@ -147,6 +154,16 @@ examples:
       and the confusion matrix runs/eval_intention_dining_confusion.png
   rhino-bt eval intention --scenario office --data data/office_intention --split validation
       the same on a recording's validation split (people 45..49, layouts 900..999)
+  rhino-bt eval motion --scenario dining --people 50-59 --jobs 2
+      the interactive-motion model beside the paper's baselines (real clips, zero velocity, w/o
+      diffusion, w/o human motion: the files beside the model) by FID, JPE (mm), Diversity and
+      MModality on ten held-out people, one episode of each motion each, recorded first into
+      runs/motions_heldout_dining_50-59 (kept for the next run); runs/eval_motion_dining.json
+  rhino-bt eval motion --scenario dining --data data/dining_motions_heldout --samples 200 --video runs/motions
+      the same on a recording (rhino-bt record motions --eval), 200 windows (default: 500), and a
+      video of each motion: the person, the expert's reaction, the generated one, side by side
+  rhino-bt eval motion --scenario dining --people 50-59 --model full=runs/m.safetensors --model exp=runs/e.safetensors
+      another model as Ours (its baselines and motion_encoder.safetensors beside it), and a row "exp"
   rhino-bt eval safety --scenario dining --episodes 200 --plot latency.png
       200 episodes (skills in turn, seeded layouts and people), each run without and with a
       human hand crossing the moving arm's path: per skill the ticks from the threshold
@@ -175,6 +192,8 @@ examples:
   rhino-bt record motions --scenario dining --episodes 30 --jobs 2 --out data/dining_motions
       30 of each expressive motion (wave, shake hands, cheers, ...): 30 frames of the person's
       gesture before the robot reacts, then the expert's reaction
+  rhino-bt record motions --scenario dining --episodes 10 --eval --people 50-59 --out data/dining_motions_heldout
+      the held-out set rhino-bt eval motion scores on: people 50..59 in turn, layouts from 1000
 the progress bar goes to stderr; the format is docs/datasets.md. Seeds: training data uses
 people below 50 and layouts below 1000 (the rest is the evaluation's).
 """
@@ -238,12 +257,14 @@ def _add_record(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument("--depth", action="store_true", help="skills: record the head camera's depth too")
     p.add_argument(
         "--people", type=_seeds, metavar="A-B",
-        help="intention: the simulated people's seeds, a range A-B or a list A,B,C (training: below 50)",
+        help="intention, motions --eval: the simulated people's seeds, a range A-B or a list A,B,C "
+        "(training: below 50)",
     )
     p.add_argument("--minutes", type=int, default=5, metavar="M", help="intention: minutes per person (default: 5)")
     p.add_argument(
         "--eval", action="store_true",
-        help="intention: an evaluation set (people 50 and above, layouts 1000 and above), never for training",
+        help="intention, motions: an evaluation set (people 50 and above, layouts 1000 and above), never for "
+        "training",
     )
     p.set_defaults(handler=_cmd_record)
 
@@ -308,6 +329,9 @@ examples:
       the paper's baseline without human motion (--variant no_diffusion: regressing the future)
   rhino-bt train motions --scenario dining --data d --out m.safetensors --size paper --device cuda
       the paper's size (4 layers, batch 512), for a GPU (--size cpu, the default: 2 layers, batch 64)
+  rhino-bt train motion-encoder --scenario dining --data d --out models/checkpoints/dining/motion_encoder.safetensors
+      the motion encoder rhino-bt eval motion measures FID, Diversity and MModality with: a gesture
+      classifier of the robot's 10-frame clips (its penultimate layer is the latent); a minute on a CPU
 the progress bar goes to stderr; docs/intention.md and docs/skills.md have the data, the models and
 the results.
 """
@@ -324,12 +348,15 @@ def _add_train(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         epilog=_TRAIN_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("what", choices=("intention", "skills", "motions"),
+    p.add_argument("what", choices=("intention", "skills", "motions", "motion-encoder"),
                    help="intention = the intention transformer; skills = the ACT policies of a scenario's skills; "
-                   "motions = the interactive-motion diffusion model of a scenario's expressive motions")
+                   "motions = the interactive-motion diffusion model of a scenario's expressive motions; "
+                   "motion-encoder = the clip encoder of rhino-bt eval motion (a gesture classifier)")
     p.add_argument("--data", type=Path, required=True, metavar="DIR", help="the recorded dataset")
-    p.add_argument("--out", type=Path, metavar="FILE", help="intention, motions: the model file (.safetensors)")
-    p.add_argument("--scenario", metavar="S", help="skills, motions: the scenario (dining, office or a file)")
+    p.add_argument("--out", type=Path, metavar="FILE",
+                   help="intention, motions, motion-encoder: the model file (.safetensors)")
+    p.add_argument("--scenario", metavar="S",
+                   help="skills, motions, motion-encoder: the scenario (dining, office or a file)")
     p.add_argument("--skill", action="append", default=[], metavar="K",
                    help="skills: train this skill only (repeatable; default: every ACT skill of the scenario)")
     p.add_argument("--size", choices=("cpu", "paper"), default="cpu",
@@ -343,14 +370,17 @@ def _add_train(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "model; no_diffusion = the same transformer regressing the future; no_human = without the human's "
         "motion (the paper's baselines) (default: full)",
     )
-    p.add_argument("--epochs", type=int, default=None, metavar="N", help="epochs (default: 6; skills: 20; motions: 30)")
+    p.add_argument("--epochs", type=int, default=None, metavar="N",
+                   help="epochs (default: 6; skills: 20; motions: 30; motion-encoder: 20)")
     p.add_argument("--batch-size", type=int, default=None, metavar="N",
-                   help="samples per step (default: 256; skills: 32; motions: 64, --size paper 512)")
+                   help="samples per step (default: 256; skills: 32; motions: 64, --size paper 512; "
+                   "motion-encoder: 256)")
     p.add_argument("--lr", type=float, default=None,
-                   help="peak learning rate (default: 1e-3; skills, motions: 1e-4)")
+                   help="peak learning rate (default: 1e-3; skills, motions: 1e-4; motion-encoder: 1e-3)")
     p.add_argument(
         "--stride", type=int, default=None, metavar="K",
-        help="one training sample every K frames per epoch, from a random offset (default: 4; skills, motions: 2)",
+        help="one training sample every K frames per epoch, from a random offset (default: 4; skills, motions: 2; "
+        "motion-encoder: 1)",
     )
     p.add_argument("--seed", type=int, default=0, help="initialisation, shuffles and dropout (default: 0)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where to train (default: cpu)")
@@ -373,6 +403,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
         print(f"rhino-bt train {args.what}: --variant {args.variant} is not one of {args.what}'s "
               f"({', '.join(variants)})", file=sys.stderr)
         return 2
+    if args.what == "motion-encoder":
+        if args.scenario is None or args.out is None:
+            print("rhino-bt train motion-encoder: give --scenario (dining, office or a scenario file) and --out "
+                  "FILE (.safetensors, e.g. motion_encoder.safetensors beside the motion model)", file=sys.stderr)
+            return 2
+        return train_motion_encoder_command(args.scenario, args.data, args.out,
+                                            training=replace(EncoderTrainingConfig(seed=args.seed), **changes),
+                                            device=args.device, threads=args.threads, max_minutes=args.max_minutes)
     if args.what == "motions":
         if args.scenario is None or args.out is None:
             print("rhino-bt train motions: give --scenario (dining, office or a scenario file) and --out FILE "
@@ -415,8 +453,12 @@ def _cmd_record(args: argparse.Namespace) -> int:
             ood_share=args.ood_share, evaluation=args.eval,
         )
     if args.what == "motions":
+        if args.eval and not args.people:
+            print("rhino-bt record motions --eval: give the held-out people, e.g. --people 50-59", file=sys.stderr)
+            return 2
         return record_motions_command(
-            args.scenario, motions=args.skill, episodes=args.episodes, seed=args.seed, out=args.out, jobs=args.jobs
+            args.scenario, motions=args.skill, episodes=args.episodes, seed=args.seed, out=args.out, jobs=args.jobs,
+            people=args.people if args.eval else None,
         )
     return record_skills_command(
         args.scenario, skills=args.skill, episodes=args.episodes, seed=args.seed, out=args.out, jobs=args.jobs,
@@ -501,11 +543,12 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "what",
-        choices=("experts", "skills", "safety", "demos", "intention"),
+        choices=("experts", "skills", "safety", "demos", "intention", "motion"),
         help="what to evaluate: experts = the manipulation experts; skills = the learned skills (ACT) beside "
         "the experts on held-out layouts and people; safety = the guard against hand intrusions; "
         "demos = a demo script's --check over layouts, people and perturbation seeds; intention = the learned "
-        "intention models (mAP, per-class AP, confusion matrix, per-tick cost)",
+        "intention models (mAP, per-class AP, confusion matrix, per-tick cost); motion = the interactive-motion "
+        "model and the paper's baselines (FID, JPE, Diversity, MModality)",
     )
     p.add_argument(
         "--scenario", metavar="NAME|FILE",
@@ -528,8 +571,9 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "--people", type=_people, metavar="N|A-B|A,B",
-        help="simulated people: N = seeds 0..N-1 (experts: per layout; default 1), or for demos and intention "
-        "a range A-B or a list A,B,C (demos default: 0-2; intention: e.g. 50-59, people never used in training)",
+        help="simulated people: N = seeds 0..N-1 (experts: per layout; default 1), or for demos, intention and "
+        "motion a range A-B or a list A,B,C (demos default: 0-2; intention, motion: e.g. 50-59, people never used "
+        "in training; motion: one episode of each motion per person)",
     )
     p.add_argument(
         "--intention", choices=INTENTION_SOURCES, default=None,
@@ -537,11 +581,36 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "else oracle)",
     )
     p.add_argument(
+        "--motions", choices=MOTION_POLICIES, default="experts",
+        help="demos: the motion skills' policies: experts (scripted) or learned (the scenario's motion diffusion "
+        "model) (default: experts)",
+    )
+    p.add_argument(
         "--model", type=Path, action="append", metavar="FILE",
         help="intention: a model to score (repeat for several; default: the scenario's intention_model and the "
-        "ablation and baseline files beside it)",
+        "ablation and baseline files beside it); motion: NAME=FILE, full (Ours), no_diffusion or no_human to "
+        "replace that row's file, another NAME for a row of its own (default: the scenario's motion model and "
+        "the baselines beside it)",
     )
-    p.add_argument("--data", type=Path, metavar="DIR", help="intention: score a recording instead of --people")
+    p.add_argument(
+        "--data", type=Path, metavar="DIR",
+        help="intention, motion: score a recording instead of --people (motion: its held-out episodes, else its "
+        "validation split)",
+    )
+    p.add_argument(
+        "--encoder", type=Path, metavar="FILE",
+        help="motion: the motion encoder (default: motion_encoder.safetensors beside the motion model; rhino-bt "
+        "train motion-encoder makes it)",
+    )
+    p.add_argument(
+        "--video", type=Path, metavar="DIR",
+        help="motion: also one MP4 per motion into DIR: the person (head camera), the expert's reaction and the "
+        "generated one side by side, on a held-out layout (needs OpenGL: MUJOCO_GL=egl)",
+    )
+    p.add_argument(
+        "--samples", type=int, default=None, metavar="N",
+        help=f"motion: windows scored, evenly spaced over the recording's (default: {MOTION_SAMPLES})",
+    )
     p.add_argument(
         "--split", choices=("train", "validation", "test"), default="validation",
         help="intention --data: which split (default: validation)",
@@ -565,7 +634,8 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "A-B or a list A,B,C (default for demos: 1-5)",
     )
     p.add_argument(
-        "--jobs", type=int, default=1, metavar="N", help="demos: runs at once, one process each (default: 1)"
+        "--jobs", type=int, default=1, metavar="N",
+        help="demos: runs at once, one process each; intention, motion --people: recording processes (default: 1)",
     )
     p.add_argument(
         "--skill",
@@ -580,7 +650,8 @@ def _add_eval(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--json",
         metavar="FILE",
-        help="save the figures here (default: runs/eval_experts_SCENARIO[_ood].json, runs/eval_safety_SCENARIO.json)",
+        help="save the figures here (default: runs/eval_experts_SCENARIO[_ood].json, runs/eval_safety_SCENARIO.json, "
+        "runs/eval_motion_SCENARIO.json)",
     )
     p.set_defaults(handler=_cmd_eval)
 
@@ -661,6 +732,11 @@ def _add_tick(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "standin (the default: the timed stand-ins) or learned (ACT from the head camera's rt/rhino/head_camera, "
         "e.g. sim-bridge --camera; the stand-ins for the other skills)",
     )
+    sim.add_argument(
+        "--motions", choices=MOTION_POLICIES, default="experts",
+        help="--sim: the motion skills' policies: experts (the scripted ones, the default) or learned (the "
+        "scenario's motion diffusion model, generating at 3 Hz off the tick thread; docs/motions.md)",
+    )
     robot = p.add_argument_group("the robot over DDS (--robot h1; needs pip install '.[h1]')")
     robot.add_argument("--iface", metavar="NAME", help="the network interface the robot is on (lo: sim-bridge)")
     robot.add_argument("--domain", type=int, default=0, metavar="N", help="DDS domain (default: 0, the real H1's)")
@@ -697,7 +773,8 @@ def _add_bench(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument(
         "--learned", action="store_true",
         help="instead: one 30 Hz tick with the learned intention and an ACT skill active (dining pick_can), "
-        "physics and rendering apart, against the deadline",
+        "physics and rendering apart, against the deadline; then dining's wave on the wall clock by its expert "
+        "and by the motion diffusion model (the tick's p99 growth, each generation's time)",
     )
     p.set_defaults(handler=_cmd_bench)
 
@@ -845,6 +922,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     if args.what == "intention":
         return _cmd_eval_intention(args)
+    if args.what == "motion":
+        return _cmd_eval_motion(args)
     if args.what == "skills":
         return _cmd_eval_skills(args, perturbs[0])
     layouts = 40 if args.layouts is None else args.layouts
@@ -907,6 +986,7 @@ def _cmd_eval_demos(args: argparse.Namespace) -> int:
         json_path=args.json,
         exact_perception=args.exact_perception,
         intention=args.intention,
+        motions=args.motions,
     )
 
 
@@ -937,6 +1017,38 @@ def _cmd_eval_intention(args: argparse.Namespace) -> int:
                                      jobs=args.jobs, evaluation=held_out)
         eval_intention_command(args.scenario, data=Path(tmp), splits=SPLITS, models=args.model, json_path=json_path,
                                what=f"people {span(args.people)} ({args.minutes} min each, recorded now)")
+    return 0
+
+
+def _cmd_eval_motion(args: argparse.Namespace) -> int:
+    samples = MOTION_SAMPLES if args.samples is None else args.samples
+    if samples < 2 or args.jobs < 1:
+        print("rhino-bt eval motion: --samples must be at least 2 and --jobs at least 1", file=sys.stderr)
+        return 2
+    if (args.people is None) == (args.data is None):
+        print("rhino-bt eval motion: give --people LIST (held-out people, e.g. 50-59, recorded now) or --data DIR "
+              "(a rhino-bt record motions --eval recording)", file=sys.stderr)
+        return 2
+    if args.people is not None and min(args.people) < TRAIN_PEOPLE_BELOW:
+        print(f"rhino-bt eval motion --people: held-out people only ({TRAIN_PEOPLE_BELOW} and above), e.g. --people "
+              f"{TRAIN_PEOPLE_BELOW}-{TRAIN_PEOPLE_BELOW + 9} (a single number N means people 0..N-1)", file=sys.stderr)
+        return 2
+    scenario = resolve_scenario(args.scenario)
+    data = args.data
+    what = str(data)
+    if data is None:
+        data = Path("runs") / f"motions_heldout_{scenario.id}_{span(args.people)}"
+        with contextlib.redirect_stdout(sys.stderr):  # the recording's own summary is progress here
+            record_motions_command(args.scenario, motions=None, episodes=len(args.people), seed=0, out=data,
+                                   jobs=args.jobs, people=args.people)
+        what = f"people {span(args.people)} ({data})"
+    splits, note = evaluation_splits(data)
+    frames = MotionFrames.load(data, scenario, PROFILES[scenario.robot], splits)
+    eval_motion_command(scenario, frames, data=data, what=what, models=args.model or (), encoder=args.encoder,
+                        samples=samples, json_path=Path(args.json) if args.json else None,
+                        notes=[note] if note else [])
+    if args.video:
+        motion_videos(args.scenario, args.video, people=args.people or [TRAIN_PEOPLE_BELOW])
     return 0
 
 
@@ -975,6 +1087,7 @@ def _cmd_tick(args: argparse.Namespace) -> int:
             layout=args.layout, person=args.person, ood=args.ood, video=args.video,
             realtime=args.realtime or args.viewer, viewer=args.viewer, policies=args.policies or "experts",
             perturb=args.perturb, exact_perception=args.exact_perception, intention=args.intention,
+            motions=args.motions,
         )
         summary = run_sim(script, seconds=args.seconds, log_path=args.log, options=options)
         if args.video and not args.quiet:

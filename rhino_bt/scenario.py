@@ -347,6 +347,24 @@ class Scenario:
         return out if out.is_absolute() else Path(self.source).parent / out
 
 
+def motion_intentions(scenario: Scenario) -> dict[str, str]:
+    """Each motion skill of ``scenario`` and the intention that asks for it (its first case).
+
+    Args:
+        scenario: the scenario.
+
+    Returns:
+        skill name -> intention name, for every motion skill some intention maps to.
+    """
+    out: dict[str, str] = {}
+    for intention, spec in scenario.intentions.items():
+        for case in spec.cases:
+            skill = scenario.skills.get(case.skill) if case.skill else None
+            if skill is not None and skill.kind is SkillKind.MOTION and skill.name not in out:
+                out[skill.name] = intention
+    return out
+
+
 # --------------------------------------------------------------------------- scripts
 
 

@@ -166,37 +166,37 @@ skills:
     kind: motion
     arm: right                    # touches the human's bottle with the can in the right hand
     start: [any, can]
-    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/dining/motion.safetensors}
 
   wave:
     kind: motion
     arm: right                    # the left hand may be holding a plate
     start: [any, empty]
-    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/dining/motion.safetensors}
 
   shake_hands:
     kind: motion
     arm: right                    # reaches to the human's hand
     start: [any, empty]
-    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/dining/motion.safetensors}
 
   take_photo:
     kind: motion
     arm: right                    # V-sign while the human holds up a phone
     start: [any, empty]
-    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/dining/motion.safetensors}
 
   thumb_up:
     kind: motion
     arm: dual
     start: [empty, empty]
-    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/dining/motion.safetensors}
 
   spread_hands:
     kind: motion
     arm: dual
     start: [empty, empty]
-    policy: {type: diffusion, checkpoint: ../models/checkpoints/motion.pt}
+    policy: {type: diffusion, checkpoint: ../models/checkpoints/dining/motion.safetensors}
 
 # The intention transformer that --intention learned (the default of --sim) reads: trained by
 # rhino-bt train intention on recordings of this scenario's simulated people (docs/intention.md).

@@ -18,11 +18,11 @@ from rhino_bt.cli import main
 from rhino_bt.datasets.format import Manifest, open_episode
 from rhino_bt.errors import RhinoError
 from rhino_bt.eval.support import resolve_scenario
-from rhino_bt.learn.motion_frames import MotionFrames, motion_inputs, motion_joints
+from rhino_bt.learn.motion_frames import MotionFrames
 from rhino_bt.learn.motions import MotionTrainingConfig, model_config, train_motions
 from rhino_bt.learn.run import curve_path, resume_path
 from rhino_bt.policies.diffusion.modeling import MotionDiffusion
-from rhino_bt.policies.diffusion.storage import KIND, load_motion_model, save_motion_model
+from rhino_bt.policies.diffusion.storage import KIND, load_motion_model, motion_inputs, motion_joints, save_motion_model
 from rhino_bt.robots.h1 import PROFILES
 
 torch.set_num_threads(1)

@@ -42,6 +42,8 @@ class DemoRun:
         passed: whether the expect block held.
         problems: what did not hold (the ``--check`` lines).
         wall_s: how long the run took (s, wall clock).
+        paused_ticks: ticks the safety guard held the robot (to set the runs with learned
+            motions beside the experts').
     """
 
     layout: int
@@ -51,6 +53,7 @@ class DemoRun:
     passed: bool
     problems: tuple[str, ...]
     wall_s: float
+    paused_ticks: int = 0
 
     def label(self) -> str:
         """``layout L person P perturb K`` (``ood`` appended)."""
@@ -59,7 +62,7 @@ class DemoRun:
 
 def run_demo(
     script_path: str, layout: int, person: int, perturb: int, ood: bool, exact: bool = False,
-    intention: str | None = None,
+    intention: str | None = None, motions: str = "experts",
 ) -> DemoRun:
     """One whole run of the script in the simulation, checked.
 
@@ -72,6 +75,8 @@ def run_demo(
         exact: perceive the person exactly (no tracker errors).
         intention: ``oracle``, ``learned``, or None for the scenario's default
             (:func:`rhino_bt.intent.source.default_intention`).
+        motions: the motion skills' policies, ``experts`` or ``learned`` (the motion diffusion
+            model).
 
     Returns:
         The verdict.
@@ -80,19 +85,20 @@ def run_demo(
     assert script.expect is not None  # eval_demos_command checks it before any run
     start = time.monotonic()
     options = SimOptions(layout=layout, person=person, ood=ood, perturb=perturb, exact_perception=exact,
-                         intention=intention)
+                         intention=intention, motions=motions)
     summary = run_sim(script, options=options)
     problems = tuple(summary.check(script.expect))
-    return DemoRun(layout, person, perturb, ood, not problems, problems, round(time.monotonic() - start, 1))
+    return DemoRun(layout, person, perturb, ood, not problems, problems, round(time.monotonic() - start, 1),
+                   summary.paused_ticks)
 
 
-def _run(args: tuple[str, int, int, int, bool, bool, str | None]) -> DemoRun:
+def _run(args: tuple[str, int, int, int, bool, bool, str | None, str]) -> DemoRun:
     return run_demo(*args)
 
 
 def run_grid(
     script_path: str, layouts: Sequence[int], people: Sequence[int], perturbs: Sequence[int], ood: bool, jobs: int,
-    exact: bool = False, intention: str | None = None,
+    exact: bool = False, intention: str | None = None, motions: str = "experts",
 ) -> Iterator[DemoRun]:
     """Every (layout, person, perturbation seed) run, in ``jobs`` processes, yielded as each ends.
 
@@ -105,11 +111,13 @@ def run_grid(
         jobs: worker processes (1: in this process).
         exact: perceive the person exactly (no tracker errors).
         intention: where intentions come from (:func:`run_demo`).
+        motions: the motion skills' policies (:func:`run_demo`).
 
     Yields:
         Each run's verdict, in the order they end.
     """
-    tasks = [(script_path, lay, per, k, ood, exact, intention) for k in perturbs for lay in layouts for per in people]
+    tasks = [(script_path, lay, per, k, ood, exact, intention, motions)
+             for k in perturbs for lay in layouts for per in people]
     if jobs <= 1:
         yield from map(_run, tasks)
         return
@@ -142,6 +150,7 @@ def eval_demos_command(
     err: TextIO | None = None,
     exact_perception: bool = False,
     intention: str | None = None,
+    motions: str = "experts",
 ) -> int:
     """``rhino-bt eval demos``: run the grid, print each verdict and the pass rate, save the JSON; returns 0.
 
@@ -157,6 +166,7 @@ def eval_demos_command(
         err: where the progress bar goes (stderr).
         exact_perception: perceive the person exactly (default: through the tracker's errors).
         intention: ``oracle``, ``learned``, or None for the scenario's default.
+        motions: the motion skills' policies: ``experts`` or ``learned``.
 
     Raises:
         RhinoError: when the script has no ``expect`` block to check.
@@ -172,15 +182,17 @@ def eval_demos_command(
     runs: list[DemoRun] = []
     with progress_bar(total, script.scenario.id, "run", err) as progress:
         grid = run_grid(str(script_path), range(layouts), list(people), list(perturbs), ood, jobs, exact_perception,
-                        kind)
+                        kind, motions)
         for run in grid:
             runs.append(run)
             verdict = "pass" if run.passed else "FAIL: " + brief(run.problems)
-            tqdm.write(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}", file=out)
+            held = f"  held {run.paused_ticks} ticks" if run.paused_ticks else ""
+            tqdm.write(f"{run.label():<36} {run.wall_s:6.1f} s  {verdict}{held}", file=out)
             progress(len(runs), total, f"{sum(r.passed for r in runs)} passed")
     runs.sort(key=lambda r: (r.perturb, r.layout, r.person))
     passed = sum(r.passed for r in runs)
     how = (" (O.O.D.)" if ood else "") + (", exact perception" if exact_perception else "") + f", {kind} intention"
+    how += ", learned motions" if motions == "learned" else ""
     print(f"{script.scenario.id}{how}: {passed} of {total} runs pass --check", file=out)
     target = Path(json_path) if json_path is not None else default_json_path(script_path, ood)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -190,6 +202,7 @@ def eval_demos_command(
         "layouts": layouts,
         "people": list(people),
         "intention": kind,
+        "motions": motions,
         "perturbs": list(perturbs),
         "exact_perception": exact_perception,
         "passed": passed,

@@ -35,6 +35,7 @@ from rhino_bt.occupancy import OccupancyGraph, initial_state
 from rhino_bt.policies.base import Policy
 from rhino_bt.policies.experts.base import ScriptedExpert
 from rhino_bt.policies.sim_skills import SKILLS, HumanPart
+from rhino_bt.runtime.clock import Clock
 from rhino_bt.runtime.loop import TickFrame, TickObserver
 from rhino_bt.runtime.session import script_for
 from rhino_bt.runtime.summary import RunSummary
@@ -132,6 +133,7 @@ def run_skill(
     observers: Sequence[TickObserver] = (),
     policy: Policy | None = None,
     source: IntentionSource | None = None,
+    clock: Clock | None = None,
 ) -> SkillOutcome:
     """Run ``skill`` alone on ``rig`` through the tick loop until its run ends (module docstring).
 
@@ -144,6 +146,8 @@ def run_skill(
         source: the intention the robot perceives, on the episode's clock (0 when the skill
             starts); the human shows nothing when None. A motion runs while its gesture is
             perceived and ends ``stable_frames`` after it stops.
+        clock: the loop's clock (default: the simulated one, as fast as the machine goes; a
+            :class:`~rhino_bt.runtime.clock.WallClock` for a run at the robot's pace).
 
     Returns:
         The outcome.
@@ -162,7 +166,7 @@ def run_skill(
         runs = frame.tree.planner.runs
         return bool(runs) and runs[-1].result is not None
 
-    summary = rig.loop(tree, source, observers=observers).run(limit, until=ended)
+    summary = rig.loop(tree, source, clock=clock, observers=observers).run(limit, until=ended)
     run = tree.planner.runs[-1] if tree.planner.runs else None
     result = run.result if run is not None else None
     record = SKILLS.get(skill)

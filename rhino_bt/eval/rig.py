@@ -41,7 +41,7 @@ from rhino_bt.intent.source import IntentionSource, intention_source
 from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.base import Policy, PolicyFactory, ReturnPolicy
 from rhino_bt.policies.experts import ExpertPolicies
-from rhino_bt.policies.learned import LearnedPolicies
+from rhino_bt.policies.learned import LearnedPolicies, learned_selection
 from rhino_bt.policies.sim_standin import SimStandInPolicies
 from rhino_bt.policies.standin import ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
@@ -63,6 +63,8 @@ from rhino_bt.sim.world import World, build_world
 
 POLICY_KINDS: tuple[str, ...] = ("experts", "standin", "learned")
 """The policy factories a simulated run can use (``--policies``)."""
+MOTION_POLICIES: tuple[str, ...] = ("experts", "learned")
+"""Where a simulated run's motion skills come from (``--motions``)."""
 
 
 @dataclass
@@ -119,20 +121,26 @@ class SimRig:
         self.sensor.human = self.human
         return self.human
 
-    def policies(self, kind: str = "experts", learned: Sequence[str] | None = None) -> PolicyFactory:
+    def policies(self, kind: str = "experts", learned: Sequence[str] | None = None,
+                 motions: str = "experts") -> PolicyFactory:
         """The run's policy factory: ``experts``, ``standin`` or ``learned`` (:data:`POLICY_KINDS`).
 
-        ``learned`` builds each skill's policy from the scenario's ``policy:`` entry (ACT from its
-        checkpoint; the experts for the types without a learned model yet) and switches the
-        backend's camera views to those the learned policies read. ``learned`` limits that to
-        some skills (an evaluation of one skill needs only its checkpoint).
+        ``learned`` builds each manipulation skill's policy from the scenario's ``policy:`` entry
+        (ACT from its checkpoint) and switches the backend's camera views to those the learned
+        policies read. ``learned`` limits that to some skills (an evaluation of one skill needs
+        only its checkpoint). ``motions`` says the same of the motion skills: ``experts`` (the
+        scripted ones) or ``learned`` (the scenario's motion diffusion model, in lockstep with the
+        simulated clock).
 
         Raises:
             ValueError: for another kind.
             rhino_bt.errors.ScenarioError: for a learned policy's checkpoint that cannot be used.
         """
-        if kind == "learned":
-            factory = LearnedPolicies(self.scenario, self.profile, self.policies("experts"), only=learned)
+        if kind == "learned" or motions == "learned":
+            only = learned_selection(self.scenario, skills=kind == "learned", motions=motions == "learned",
+                                     named=learned)
+            fallback = self.policies("experts" if kind == "learned" else kind)
+            factory = LearnedPolicies(self.scenario, self.profile, fallback, only=only, lockstep=True)
             views = factory.views()
             if views:
                 self.backend.set_cameras(views)
@@ -266,6 +274,8 @@ class SimOptions:
         intention: where intentions come from: ``oracle`` (the script), ``learned`` (the
             scenario's intention model), None for learned when the scenario names a model
             (:func:`rhino_bt.intent.source.intention_source`).
+        motions: the motion skills' policies: ``experts`` (scripted) or ``learned`` (the
+            scenario's motion diffusion model).
     """
 
     layout: int = 0
@@ -278,6 +288,7 @@ class SimOptions:
     perturb: int = 0
     exact_perception: bool = False
     intention: str | None = None
+    motions: str = "experts"
 
 
 def overlay_of(record: dict[str, object]) -> Overlay:
@@ -346,7 +357,8 @@ def run_sim(
         tracking=None if opts.exact_perception else DEFAULT_TRACKING,
     )
     source = intention_source(opts.intention, script)
-    tree: CompiledTree = compile_tree(scenario, rig.policies(opts.policies), key_points=rig.kinematics.key_points)
+    policies = rig.policies(opts.policies, motions=opts.motions)
+    tree: CompiledTree = compile_tree(scenario, policies, key_points=rig.kinematics.key_points)
     log = TickLog(log_path) if log_path is not None else None
     viewer = open_viewer(rig.world.model, rig.world.data) if opts.viewer else None
     video: VideoRecorder | None = None

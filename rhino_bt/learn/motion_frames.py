@@ -19,7 +19,8 @@ validation ones; validation: people 45 to 49 or layouts 900 to 999) whose outcom
 ``success``; a failed episode (the world not brought to the motion's start, or the motion's
 check failing) is left out.
 
-**A robot frame** is the arm and hand joints (:func:`motion_joints`): the profile's groups
+**A robot frame** is the arm and hand joints
+(:func:`~rhino_bt.policies.diffusion.storage.motion_joints`): the profile's groups
 ``left_arm``, ``right_arm``, ``left_hand``, ``right_hand`` in the profile's order (on the H1:
 5 + 5 arm joints, then 6 + 6 hand joints, 22), the head left out. The frames are the *commanded*
 joints (``action``), not the measured ones (``observation.state``): at playback the model's
@@ -63,49 +64,20 @@ from rhino_bt.errors import RhinoError
 from rhino_bt.intent.model.configuration import InputLayout
 from rhino_bt.intent.model.features import occupancy_onehot
 from rhino_bt.policies.diffusion.modeling import MotionBatch, MotionNormalisation, Normalisation
-from rhino_bt.policies.diffusion.storage import MOTION_FEATURES, MotionInputs, human_dim, human_frames
+from rhino_bt.policies.diffusion.storage import (
+    MOTION_FEATURES,
+    MotionInputs,
+    human_dim,
+    human_frames,
+    motion_inputs,
+)
 from rhino_bt.robots.profile import RobotProfile
 from rhino_bt.scenario import Scenario
 
-MOTION_GROUPS = ("left_arm", "right_arm", "left_hand", "right_hand")
-"""The profile's joint groups of a robot frame."""
-ROBOT_SOURCE = "action"
-"""The recorded array a robot frame is taken from: the commanded joints (module docstring)."""
 KEPT_OUTCOMES = ("success",)
 """The outcomes of the episodes trained on."""
 RECORD_HINT = "rhino-bt record motions --scenario S --out DIR"
 """The command that makes a motions recording (for the errors' hints)."""
-
-
-def motion_joints(profile: RobotProfile) -> tuple[str, ...]:
-    """The joints of a robot frame: both arms and both hands, in the profile's order.
-
-    Args:
-        profile: the robot profile.
-
-    Returns:
-        The joint names (the H1's: 5 + 5 arm joints, 6 + 6 hand joints).
-
-    Raises:
-        KeyError: for a profile without one of :data:`MOTION_GROUPS`.
-    """
-    index = sorted(k for g in MOTION_GROUPS for k in range(profile.groups[g].start, profile.groups[g].stop))
-    return tuple(profile.joint_names[k] for k in index)
-
-
-def motion_inputs(scenario: Scenario, profile: RobotProfile) -> MotionInputs:
-    """What a motion model of ``scenario`` reads: its classes, joints and occupancy.
-
-    Args:
-        scenario: the scenario.
-        profile: its robot's profile.
-
-    Returns:
-        The inputs (robot frames from :data:`ROBOT_SOURCE`).
-    """
-    layout = InputLayout.of(scenario)
-    return MotionInputs(scenario.id, layout.classes, motion_joints(profile), layout.variables, layout.values,
-                        ROBOT_SOURCE)
 
 
 @dataclass
@@ -196,7 +168,7 @@ class MotionFrames:
                     raise RhinoError(f"{path}: no motion_start in its attributes; not a motions episode, record "
                                      "it again")
                 columns = [meta.joint_names.index(j) for j in inputs.joints]
-                robot = np.asarray(episode[ROBOT_SOURCE], np.float32)[:, columns]
+                robot = np.asarray(episode[inputs.robot_source], np.float32)[:, columns]
                 features = np.asarray(episode["observation.human.features"], np.float32)[:, :MOTION_FEATURES]
                 valid = np.asarray(episode["observation.human.valid"], bool)
                 occupancy = occupancy_onehot(layout, np.asarray(episode["observation.occupancy"]))

@@ -53,7 +53,7 @@ from torch import nn
 from rhino_bt.errors import RhinoError
 from rhino_bt.eval.plots import draw_curves
 from rhino_bt.eval.support import resolve_scenario
-from rhino_bt.learn.motion_frames import MotionFrames, motion_inputs
+from rhino_bt.learn.motion_frames import MotionFrames
 from rhino_bt.learn.run import (
     Best,
     Distributed,
@@ -75,7 +75,7 @@ from rhino_bt.learn.run import (
 )
 from rhino_bt.policies.diffusion.configuration import MotionDiffusionConfig, cpu_config, paper_config
 from rhino_bt.policies.diffusion.modeling import MotionBatch, MotionDiffusion, MotionNormalisation, motion_loss
-from rhino_bt.policies.diffusion.storage import MotionInputs, human_dim, save_motion_model
+from rhino_bt.policies.diffusion.storage import MotionInputs, human_dim, motion_inputs, save_motion_model
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.scenario import Scenario
 

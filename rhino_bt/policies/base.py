@@ -203,21 +203,24 @@ def _safetensors_problem(path: Path, head: bytes) -> str | None:
     return None
 
 
-def verify_checkpoints(scenario: Scenario, types: Iterable[str] = LEARNED_POLICY_TYPES) -> None:
+def verify_checkpoints(scenario: Scenario, types: Iterable[str] = LEARNED_POLICY_TYPES,
+                       skills: Iterable[str] | None = None) -> None:
     """Check the checkpoint of every skill whose policy type is in ``types``, all at once.
 
     Args:
         scenario: the scenario.
         types: the policy types that load checkpoints.
+        skills: only these skills (None: every skill).
 
     Raises:
         ScenarioError: one diagnostic per missing, unreadable or corrupt checkpoint (and per
             learned policy that names none), each at the scenario line that names it.
     """
     wanted = set(types)
+    named = None if skills is None else set(skills)
     problems: list[Diagnostic] = []
     for skill in scenario.skills.values():
-        if skill.policy.type not in wanted:
+        if skill.policy.type not in wanted or (named is not None and skill.name not in named):
             continue
         path = checkpoint_path(scenario, skill)
         if path is None:

@@ -16,7 +16,9 @@ shake hands, cheers, ...):
   the robot's motion.
 
 Episode ``i`` of a recording with seed ``s`` draws its layout, person, perturbation and gesture
-length from ``numpy.random.default_rng([s, motion, i])``, training seeds only.
+length from ``numpy.random.default_rng([s, motion, i])``: training seeds (people below 50, layouts
+below 1000), or, for an evaluation set (``--eval``), the given held-out people in turn and
+layouts from 1000.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.record.frames import FrameRecorder, occupancy_values
 from rhino_bt.record.runner import TaskWorker, new_manifest, record_tasks
-from rhino_bt.scenario import IntentionEvent, Scenario, Script, SkillKind
+from rhino_bt.scenario import IntentionEvent, Scenario, Script, motion_intentions
 from rhino_bt.signals import Command
 from rhino_bt.sim.perception import SCENARIO_OBJECTS
 from rhino_bt.sim.success import SkillStart
@@ -50,17 +52,6 @@ HISTORY_FRAMES = 30
 """Frames of the person's gesture before the robot's motion starts (the model's history)."""
 GESTURE_S = (3.0, 7.0)
 """How long the person holds the gesture (s)."""
-
-
-def motion_gestures(scenario: Scenario) -> dict[str, str]:
-    """Each motion skill of the scenario and the intention (gesture) that asks for it."""
-    out: dict[str, str] = {}
-    for intention, spec in scenario.intentions.items():
-        for case in spec.cases:
-            skill = scenario.skills.get(case.skill) if case.skill else None
-            if skill is not None and skill.kind is SkillKind.MOTION and skill.name not in out:
-                out[skill.name] = intention
-    return out
 
 
 @dataclass(frozen=True)
@@ -81,16 +72,33 @@ class MotionTask:
         return (f"{EPISODES}/{self.motion}/ep_{self.index:06d}.h5",)
 
 
-def motion_tasks(scenario: Scenario, shown: str, motions: Sequence[str], episodes: int, seed: int) -> list[MotionTask]:
-    """``episodes`` of each motion, each with its own seeds (module docstring)."""
-    gestures = motion_gestures(scenario)
+def motion_tasks(scenario: Scenario, shown: str, motions: Sequence[str], episodes: int, seed: int,
+                 people: Sequence[int] | None = None) -> list[MotionTask]:
+    """``episodes`` of each motion, each with its own seeds (module docstring).
+
+    Args:
+        scenario: the scenario.
+        shown: its name as the user gave it (the workers load it again).
+        motions: the motion skills.
+        episodes: episodes per motion.
+        seed: the recording's seed.
+        people: an evaluation set's people (50 and above), taken in turn; layouts then start at
+            1000. None: a training set (people and layouts drawn below the evaluation's).
+
+    Returns:
+        The tasks, motion by motion.
+    """
+    gestures = motion_intentions(scenario)
     tasks = []
     for motion in motions:
         for i in range(episodes):
             rng = np.random.default_rng([seed, zlib.crc32(motion.encode()), i])
+            layout = int(rng.integers(0, TRAIN_LAYOUTS_BELOW))
+            person = int(rng.integers(0, TRAIN_PEOPLE_BELOW))
+            if people:
+                layout, person = TRAIN_LAYOUTS_BELOW + layout, int(people[i % len(people)])
             tasks.append(MotionTask(
-                shown, motion, gestures[motion], i, int(rng.integers(0, TRAIN_LAYOUTS_BELOW)),
-                int(rng.integers(0, TRAIN_PEOPLE_BELOW)), int(rng.integers(1, 1 << 16)),
+                shown, motion, gestures[motion], i, layout, person, int(rng.integers(1, 1 << 16)),
                 round(float(rng.uniform(*GESTURE_S)), 3),
             ))
     return tasks
@@ -144,25 +152,36 @@ def record_motions_command(
     seed: int,
     out: Path,
     jobs: int = 1,
+    people: Sequence[int] | None = None,
     stream: TextIO | None = None,
 ) -> int:
     """``rhino-bt record motions``: ``episodes`` of every (or each named) motion into ``out``.
 
+    Args:
+        people: record an evaluation set of these held-out people (see :func:`motion_tasks`).
+
     Raises:
         rhino_bt.errors.RhinoError: for a name that is not a motion of the scenario, a
-            simulation that lacks one, or a directory recorded with other arguments.
+            simulation that lacks one, a training person in an evaluation set, or a directory
+            recorded with other arguments.
     """
     scenario = resolve_scenario(scenario_name)
-    gestures = motion_gestures(scenario)
+    gestures = motion_intentions(scenario)
     names = list(motions) if motions else list(gestures)
     for name in names:
         if name not in gestures:
             raise RhinoError(f"record motions --skill {name}: not a motion of {scenario.id} "
                              f"({did_you_mean(name, list(gestures))})")
     require_sim(scenario, "record motions", experts=True, timeline=[IntentionEvent(0.0, gestures[n]) for n in names])
-    tasks = motion_tasks(scenario, str(scenario_name), names, episodes, seed)
-    command = {"what": "motions", "purpose": "training", "scenario": str(scenario_name), "motions": names,
-               "episodes": episodes, "seed": seed}
+    below = [p for p in people or () if p < TRAIN_PEOPLE_BELOW]
+    if below:
+        raise RhinoError(f"record motions --eval --people: {below[0]} is below {TRAIN_PEOPLE_BELOW}; an evaluation "
+                         f"set uses held-out people only (give --people {TRAIN_PEOPLE_BELOW}-{TRAIN_PEOPLE_BELOW + 9})")
+    tasks = motion_tasks(scenario, str(scenario_name), names, episodes, seed, people)
+    command: dict[str, object] = {"what": "motions", "purpose": "evaluation" if people else "training",
+                                  "scenario": str(scenario_name), "motions": names, "episodes": episodes, "seed": seed}
+    if people:
+        command["people"] = list(people)
     manifest = new_manifest("motions", scenario_path(scenario_name), str(scenario_name), command)
     worker = TaskWorker(record_motion_task, out)
     done = record_tasks(out, manifest, tasks, worker, jobs=jobs, desc=f"{scenario.id} motions", out=stream)

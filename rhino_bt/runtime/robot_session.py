@@ -41,7 +41,7 @@ from rhino_bt.backends.camera import DdsCamera
 from rhino_bt.compile import compile_tree
 from rhino_bt.intent.source import intention_source
 from rhino_bt.policies.base import PolicyFactory
-from rhino_bt.policies.learned import LearnedPolicies
+from rhino_bt.policies.learned import LearnedPolicies, learned_selection
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import PROFILES
 from rhino_bt.runtime.clock import WallClock
@@ -129,13 +129,16 @@ def run_h1(
             )
 
 
-def robot_policies(script: Script, kind: str = "standin") -> tuple[PolicyFactory, tuple[CameraSpec, ...]]:
+def robot_policies(script: Script, kind: str = "standin",
+                   motions: str = "standin") -> tuple[PolicyFactory, tuple[CameraSpec, ...]]:
     """The policy factory of a run on the robot, and the camera views it reads.
 
     Args:
         script: the script (its scenario's skills and their ``policy:`` entries, its forced
             outcomes for the stand-ins).
-        kind: ``standin`` or ``learned`` (:data:`ROBOT_POLICY_KINDS`).
+        kind: the manipulation skills': ``standin`` or ``learned`` (:data:`ROBOT_POLICY_KINDS`).
+        motions: the motion skills': ``standin`` or ``learned`` (the motion diffusion model, a
+            late generation held through: the robot's clock does not wait).
 
     Returns:
         The factory, and the views its learned policies look through (none for the stand-ins).
@@ -148,15 +151,15 @@ def robot_policies(script: Script, kind: str = "standin") -> tuple[PolicyFactory
     scenario = script.scenario
     profile = PROFILES[scenario.robot]
     standins = DryPolicies(profile, ForcedOutcomes(e for e in script.timeline if isinstance(e, OutcomeEvent)))
-    if kind == "standin":
+    for asked in (kind, motions):
+        if asked not in ROBOT_POLICY_KINDS:
+            raise ValueError(f"unknown policies {asked!r} on the robot; known: {', '.join(ROBOT_POLICY_KINDS)} (the "
+                             "experts read the simulated world: --sim)")
+    if kind == "standin" and motions == "standin":
         return standins, ()
-    if kind == "learned":
-        learned = LearnedPolicies(scenario, profile, standins)
-        return learned, learned.views()
-    raise ValueError(
-        f"unknown policies {kind!r} on the robot; known: {', '.join(ROBOT_POLICY_KINDS)} (the experts read the "
-        "simulated world: --sim)"
-    )
+    only = learned_selection(scenario, skills=kind == "learned", motions=motions == "learned")
+    learned = LearnedPolicies(scenario, profile, standins, only=only)
+    return learned, learned.views()
 
 
 def _describe_policies(factory: PolicyFactory, views: tuple[CameraSpec, ...]) -> str:

@@ -38,6 +38,8 @@ import numpy as np
 from rhino_bt.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from rhino_bt.policies.diffusion.configuration import MotionDiffusionConfig
 from rhino_bt.policies.diffusion.modeling import MotionDiffusion, MotionNormalisation
+from rhino_bt.robots.profile import RobotProfile
+from rhino_bt.scenario import Scenario
 
 KIND = "motion-diffusion"
 """The checkpoint kind of an interactive-motion model."""
@@ -47,6 +49,8 @@ ROBOT_SOURCES = ("action", "observation.state")
 """The recorded arrays a robot frame can be: the joint targets, or the measured joints."""
 TRAIN_HINT = "rhino-bt train motions --scenario S --data DIR --out FILE"
 """The command that makes such a file (for the errors' hints)."""
+MOTION_GROUPS = ("left_arm", "right_arm", "left_hand", "right_hand")
+"""The profile's joint groups of a robot frame."""
 
 
 def human_dim(occupancy_dim: int) -> int:
@@ -130,6 +134,25 @@ class MotionInputs:
         """Width of the occupancy one-hot: one column per value of every variable."""
         return sum(len(v) for v in self.occupancy_values)
 
+    def occupancy_onehot(self, occupancy: Mapping[str, str]) -> np.ndarray:
+        """The one-hot of one occupancy (each variable's value), in the model's column order.
+
+        Args:
+            occupancy: every variable's value.
+
+        Returns:
+            (occupancy_dim,) float32.
+
+        Raises:
+            KeyError: for a variable the occupancy lacks; ValueError for a value the model lacks.
+        """
+        out = np.zeros(self.occupancy_dim, np.float32)
+        base = 0
+        for variable, values in zip(self.occupancy_variables, self.occupancy_values, strict=True):
+            out[base + values.index(occupancy[variable])] = 1.0
+            base += len(values)
+        return out
+
     def differences(self, config: MotionDiffusionConfig) -> list[str]:
         """What does not fit ``config``'s widths, in words (empty when everything fits).
 
@@ -175,6 +198,38 @@ class MotionInputs:
                        str(data["robot_source"]))
         except (KeyError, TypeError) as exc:
             raise ValueError(f"not a motion model's inputs: {exc!r}") from exc
+
+
+def motion_joints(profile: RobotProfile) -> tuple[str, ...]:
+    """The joints of a robot frame: both arms and both hands, in the profile's order.
+
+    Args:
+        profile: the robot profile.
+
+    Returns:
+        The joint names (the H1's: 5 + 5 arm joints, 6 + 6 hand joints).
+
+    Raises:
+        KeyError: for a profile without one of :data:`MOTION_GROUPS`.
+    """
+    index = sorted(k for g in MOTION_GROUPS for k in range(profile.groups[g].start, profile.groups[g].stop))
+    return tuple(profile.joint_names[k] for k in index)
+
+
+def motion_inputs(scenario: Scenario, profile: RobotProfile) -> MotionInputs:
+    """What a motion model of ``scenario`` reads: its classes (the intentions, in order), the
+    robot's arm and hand joints, and the occupancy variables with their values.
+
+    Args:
+        scenario: the scenario.
+        profile: its robot's profile.
+
+    Returns:
+        The inputs (robot frames from the joint targets, ``action``).
+    """
+    variables = tuple(scenario.variables)
+    return MotionInputs(scenario.id, tuple(scenario.intentions), motion_joints(profile), variables,
+                        tuple(tuple(scenario.domain(v)) for v in variables), "action")
 
 
 @dataclass(frozen=True)
