@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
@@ -37,12 +38,20 @@ def _namespace_prefix() -> list[str]:
     return ["unshare", "-rn"] if probe.returncode == 0 else []
 
 
+def _terminal_signals() -> None:
+    # A pytest started in the background of a script inherits SIGINT ignored, and an ignored
+    # signal stays ignored through bash and exec: the script's Ctrl-C would never arrive.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def isolated(script: str, timeout: float) -> subprocess.CompletedProcess[str]:
-    """Run a bash script in a fresh network namespace (loopback up) when possible."""
+    """Run a bash script in a fresh network namespace (loopback up) when possible, with SIGINT
+    as in a terminal."""
     prefix = _namespace_prefix()
     body = ("ip link set lo up\n" if prefix else "") + textwrap.dedent(script)
     return subprocess.run(
-        [*prefix, "bash", "-c", body], capture_output=True, text=True, timeout=timeout, cwd=ROOT, check=False
+        [*prefix, "bash", "-c", body], capture_output=True, text=True, timeout=timeout, cwd=ROOT, check=False,
+        preexec_fn=_terminal_signals,
     )
 
 
