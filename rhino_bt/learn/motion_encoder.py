@@ -48,6 +48,7 @@ from rhino_bt.eval.motion_encoder import EncoderNormalisation, MotionEncoder, Mo
 from rhino_bt.eval.plots import draw_curves
 from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.learn.motion_frames import MotionFrames
+from rhino_bt.learn.motions import MotionTrainingConfig
 from rhino_bt.learn.run import (
     Distributed,
     EpochSteps,
@@ -81,26 +82,16 @@ SCORE_BATCH = 2048
 
 
 @dataclass(frozen=True)
-class EncoderTrainingConfig:
-    """How the motion encoder is trained.
-
-    Args:
-        epochs: passes over the clips (each ``stride``-th).
-        batch_size: clips per step.
-        lr: the peak learning rate (AdamW).
-        weight_decay: AdamW's weight decay.
-        warmup_steps: steps of linear warm-up before the cosine decay.
-        stride: one epoch visits every ``stride``-th clip.
-        seed: the seed of the initialisation, the order and the dropout.
-    """
+class EncoderTrainingConfig(MotionTrainingConfig):
+    """How the motion encoder is trained: the motion model's fields, with the defaults of a small
+    classifier (20 epochs of every clip, batch 256, a peak learning rate of 1e-3, 20 warm-up
+    steps)."""
 
     epochs: int = 20
     batch_size: int = 256
     lr: float = 1e-3
-    weight_decay: float = 1e-2
     warmup_steps: int = 20
     stride: int = 1
-    seed: int = 0
 
 
 def encoder_config(frames: MotionFrames, changes: Mapping[str, Any] | None = None) -> MotionEncoderConfig:
