@@ -40,7 +40,7 @@ from rhino_bt.backends.h1_dds.crc import lowcmd_crc
 from rhino_bt.baseline import AlgorithmOneMachine
 from rhino_bt.compile import compile_tree
 from rhino_bt.datasets.format import TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW
-from rhino_bt.eval.episode import prepare_start, run_skill, start_skill
+from rhino_bt.eval.episode import prepare_start, run_skill, start_motion, start_skill
 from rhino_bt.eval.rig import SimOptions, SimRig, build_rig, run_sim
 from rhino_bt.eval.support import resolve_scenario
 from rhino_bt.intent.debouncer import IntentReading
@@ -67,7 +67,7 @@ from rhino_bt.runtime.clock import WallClock
 from rhino_bt.runtime.loop import Tickable
 from rhino_bt.runtime.session import run_dry
 from rhino_bt.runtime.summary import RunSummary
-from rhino_bt.scenario import IntentionEvent, SafetyParams, Scenario, Script, Skill, motion_intentions
+from rhino_bt.scenario import SafetyParams, Scenario, Script, Skill
 from rhino_bt.signals import CameraSpec, Command, Observation
 
 TARGET_TREE_P99_US = 300.0
@@ -756,8 +756,7 @@ def measure_learned(scenario_name: str = "dining", skill: str = "pick_can", epis
             joints = skill_joints(rig.profile, spec)
             view = CameraSpec()
             n = len(joints)
-            norm = ACTNormalisation(np.zeros(n, np.float32), np.ones(n, np.float32), np.zeros(n, np.float32),
-                                    np.ones(n, np.float32))
+            norm = ACTNormalisation.identity(n, n)
             config = cpu_config(n, n)
             loaded = LoadedACT(ACTPolicy(config).eval(), config, norm, skill, joints, joints, {}, Path("untrained"),
                                (view,))
@@ -828,7 +827,6 @@ def measure_motion(scenario_name: str = "dining", motion: str = "wave", episodes
     spec = scenario.skills[motion]
     path = checkpoint_path(scenario, spec)
     trained = path is not None and path.is_file()
-    gesture = motion_intentions(scenario)[motion]
     runs: dict[str, list[float]] = {"experts": [], "learned": []}
     generation: list[float] = []
     held, steps = 0, 0
@@ -836,9 +834,9 @@ def measure_motion(scenario_name: str = "dining", motion: str = "wave", episodes
         for kind in runs:
             rig = build_rig(scenario, layout=TRAIN_LAYOUTS_BELOW + i, person=TRAIN_PEOPLE_BELOW + i, perturb=1,
                             holding={})
-            if not prepare_start(rig, motion):
+            prepared, gesture = start_motion(rig, motion, hold_s)
+            if not prepared:
                 continue
-            rig.play([IntentionEvent(0.0, gesture, hold_s=hold_s)])
             policy: Policy
             if kind == "experts":
                 policy = rig.policies("experts").policy_for(spec)

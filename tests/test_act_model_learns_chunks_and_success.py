@@ -2,7 +2,7 @@
 head separates the success-labelled frames; the KL term is there with the VAE only, a prediction
 is deterministic (the latent is zeros); temporal ensembling is ACT's weighted mean; a checkpoint
 round trip keeps the predictions and a wrong file is refused by name; configurations, the
-augmentation and the normalisation behave; the CPU size stays small."""
+augmentation and the normalisation's two parts behave; the CPU size stays small."""
 
 from __future__ import annotations
 
@@ -213,7 +213,7 @@ def test_a_saved_policy_loads_with_the_same_predictions_and_its_documents(tmp_pa
     assert loaded.skill == "pick_can" and loaded.training == {"steps": 3, "trained_with_vae": True}
     assert loaded.state_joints == ("a", "b", "c") and loaded.action_joints == ("a", "b")
     assert loaded.views == (VIEW,)  # the run asks its camera for the view it was trained on
-    np.testing.assert_array_equal(loaded.norm.state_std, _norm().state_std)
+    np.testing.assert_array_equal(loaded.norm.state.std, _norm().state.std)
     batch = _batch()
     for got, expected in zip(loaded.model.predict_chunk(batch), model.eval().predict_chunk(batch), strict=True):
         torch.testing.assert_close(got, expected, rtol=0, atol=5e-3)  # float16 weights
@@ -292,19 +292,21 @@ def test_augmentation_is_seeded_keeps_shape_and_range_and_off_is_the_identity() 
         AugmentConfig(hue=0.7)
 
 
-def test_the_normalisation_round_trips_actions_and_floors_a_still_joint() -> None:
+def test_the_normalisation_has_a_state_and_an_action_part_and_names_the_one_it_cannot_fit() -> None:
     states = np.random.default_rng(0).normal(2.0, 3.0, size=(200, STATE))
-    states[:, 1] = 0.25  # a joint that never moved
-    actions = np.random.default_rng(1).normal(-1.0, 0.5, size=(200, ACTIONS))
+    actions = np.random.default_rng(1).normal(-1.0, 0.5, size=(200, CHUNK, ACTIONS))
     norm = ACTNormalisation.fit(states, actions)
-    assert norm.state_std[1] > 0 and np.isfinite(norm.normalise_state(states)).all()
-    np.testing.assert_allclose(norm.normalise_action(actions).mean(0), 0.0, atol=1e-5)
-    np.testing.assert_allclose(norm.unnormalise_action(norm.normalise_action(actions)), actions, atol=1e-5)
-    as_tensor = norm.unnormalise_action(torch.zeros(4, ACTIONS))
-    assert isinstance(as_tensor, torch.Tensor) and as_tensor.dtype == torch.float32
-    np.testing.assert_allclose(as_tensor[0].numpy(), norm.action_mean)
-    again = ACTNormalisation.from_dict(norm.to_dict())
-    np.testing.assert_array_equal(again.action_std, norm.action_std)
+    assert (norm.state.dim, norm.action.dim) == (STATE, ACTIONS)
+    np.testing.assert_allclose(norm.action.normalise(actions).reshape(-1, ACTIONS).mean(0), 0.0, atol=1e-5)
+    document = json.loads(json.dumps(norm.to_dict()))
+    assert set(document) == {"state", "action"} and set(document["state"]) == {"mean", "std"}
+    np.testing.assert_array_equal(ACTNormalisation.from_dict(document).action.std, norm.action.std)
+    with pytest.raises(ValueError, match="state"):
+        ACTNormalisation.fit(np.zeros((0, STATE)), actions)
+    with pytest.raises(ValueError, match=r"actions: .*NaN"):
+        ACTNormalisation.fit(states, np.full((2, ACTIONS), np.nan))
+    identity = ACTNormalisation.identity(STATE, ACTIONS)
+    np.testing.assert_array_equal(identity.action.unnormalise(actions), actions)
 
 
 def test_the_cpu_size_is_small_and_the_papers_larger() -> None:

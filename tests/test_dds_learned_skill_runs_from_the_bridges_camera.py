@@ -27,6 +27,7 @@ import_or_missing("cyclonedds", DDS_INSTALL)
 from test_dds_camera_views_reach_the_policy import act_scenario  # noqa: E402
 from test_dds_loopback import CLI, isolated, start_bridge, stop_bridge  # noqa: E402
 
+from rhino_bt.normalisation import Normalisation  # noqa: E402
 from rhino_bt.policies.act.configuration import cpu_config  # noqa: E402
 from rhino_bt.policies.act.modeling import ACTPolicy  # noqa: E402
 from rhino_bt.policies.act.storage import ACTNormalisation, save_act  # noqa: E402
@@ -46,7 +47,7 @@ def untrained_pick_can(path: Path) -> None:
     torch.manual_seed(0)
     model = ACTPolicy(cpu_config(len(joints), len(joints)))
     # a small action spread: the untrained outputs stay within about 0.1 rad of the idle pose
-    norm = ACTNormalisation(idle, np.ones(len(joints)), idle, np.full(len(joints), 0.05))
+    norm = ACTNormalisation(Normalisation(idle, np.ones(len(joints))), Normalisation(idle, np.full(len(joints), 0.05)))
     save_act(path, model, norm, skill="pick_can", state_joints=joints, action_joints=joints,
              training={"what": "untrained, for the DDS plumbing test"}, views=(CameraSpec(),))
 

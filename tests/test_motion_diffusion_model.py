@@ -19,14 +19,13 @@ import pytest
 import torch
 import torch.nn.functional as F
 
+from rhino_bt.normalisation import Normalisation
 from rhino_bt.policies.diffusion import (
     NULL_CLASS,
-    STD_FLOOR,
     MotionBatch,
     MotionDiffusion,
     MotionDiffusionConfig,
     MotionNormalisation,
-    Normalisation,
     cosine_alpha_bar,
     cpu_config,
     ddim_timesteps,
@@ -312,28 +311,15 @@ def test_the_state_dict_carries_the_weights_and_the_normalisation() -> None:
     assert torch.equal(_sample(restored, data), _sample(model, data))
 
 
-def test_a_normalisation_is_fitted_per_feature_round_trips_and_floors_the_std() -> None:
-    values = np.stack([np.arange(10.0), np.full(10, 4.0)], axis=1).reshape(5, 2, 2)
-    norm = Normalisation.fit(values)
-    np.testing.assert_allclose(norm.mean, [4.5, 4.0])
-    np.testing.assert_allclose(norm.std, [np.arange(10.0).std(), STD_FLOOR], rtol=1e-6)
-    back_one = Normalisation.from_dict(json.loads(json.dumps(norm.to_dict())))
-    np.testing.assert_array_equal(back_one.mean, norm.mean)
-    np.testing.assert_array_equal(back_one.std, norm.std)
+def test_the_motion_normalisation_has_a_human_and_a_robot_part() -> None:
     both = MotionNormalisation.fit(torch.randn(3, 4, HUMAN), torch.randn(3, 4, ROBOT))
-    back = MotionNormalisation.from_dict(json.loads(json.dumps(both.to_dict())))
+    document = json.loads(json.dumps(both.to_dict()))
+    assert set(document) == {"human", "robot"}  # the committed checkpoints' format
+    back = MotionNormalisation.from_dict(document)
     np.testing.assert_array_equal(back.human.mean, both.human.mean)
     np.testing.assert_array_equal(back.robot.std, both.robot.std)
-    with pytest.raises(ValueError, match="NaN or infinite"):
-        Normalisation.fit(np.array([[0.0, np.nan]]))
-    with pytest.raises(ValueError, match="no rows"):
-        Normalisation.fit(np.zeros((0, 3)))
-    with pytest.raises(ValueError, match="std positive"):
-        Normalisation(np.zeros(2), np.array([1.0, 0.0]))
-    with pytest.raises(ValueError, match="differ in length"):
-        Normalisation(np.zeros(2), np.ones(3))
-    with pytest.raises(ValueError, match="lacks"):
-        MotionNormalisation.from_dict({"human": norm.to_dict()})
+    with pytest.raises(ValueError, match="lacks 'robot'"):
+        MotionNormalisation.from_dict({"human": both.human.to_dict()})
     with pytest.raises(ValueError, match="reads 5 and 3"):
         MotionDiffusion(TINY, MotionNormalisation.identity(HUMAN, ROBOT + 1))
 

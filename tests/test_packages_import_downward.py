@@ -41,7 +41,8 @@ STACK: list[tuple[str, ...]] = [
     # record/ writes datasets from runs through eval/; datasets/ is the format alone. intent/
     # (intention sources, the learned intention model) sits beside policies/: both turn what the
     # robot perceives into what the tree uses, and both may read the simulation's perception
-    # vocabulary; checkpoint is the safetensors file every learned part is stored in.
+    # vocabulary; checkpoint is the safetensors file every learned part is stored in, and
+    # normalisation the per-feature mean and std every learned part reads its inputs through.
     ("cli",),
     ("bench", "render", "learn", "record"),
     ("baseline", "eval"),
@@ -54,7 +55,7 @@ STACK: list[tuple[str, ...]] = [
     ("dsl",),
     ("robots", "occupancy", "datasets", "checkpoint"),
     ("scenario",),
-    ("signals", "worlds", "errors"),
+    ("signals", "worlds", "errors", "normalisation"),
 ]
 
 SIM_MUST_NOT_IMPORT = frozenset({

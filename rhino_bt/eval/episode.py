@@ -18,6 +18,10 @@ Only the task tree is smaller: the skill's own leaf (:func:`rhino_bt.compile.com
   carries whether the skill's success check (its record's ``success``) held.
 - :func:`run_episode` is all of it for one layout and person: the episode of
   ``rhino-bt eval experts``.
+- :func:`start_motion` and :func:`gesture_shown` start an expressive motion's episode: the
+  world at the motion's start, the person showing its gesture, and the robot perceiving it (the
+  oracle in place of the intention model) for as long as it is shown. The motion recorder, the
+  motion videos and the motion benchmark all start their episodes so.
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ from rhino_bt.runtime.clock import Clock
 from rhino_bt.runtime.loop import TickFrame, TickObserver
 from rhino_bt.runtime.session import script_for
 from rhino_bt.runtime.summary import RunSummary
-from rhino_bt.scenario import Scenario, SkillResult, TimelineEvent
+from rhino_bt.scenario import IntentionEvent, Scenario, Script, SkillResult, TimelineEvent, motion_intentions
 from rhino_bt.sim.human import LeaderHuman
 from rhino_bt.sim.success import SkillStart
 from rhino_bt.sim.tracking import DEFAULT_TRACKING, TrackingNoise
@@ -202,6 +206,45 @@ def prepare_start(rig: SimRig, skill: str) -> bool:
         if had_part:  # the prerequisite's hand-over is over: the human stands idle again
             rig.play()
     return ok
+
+
+def start_motion(rig: SimRig, motion: str, hold_s: float) -> tuple[bool, str]:
+    """Bring the world to ``motion``'s start and have the person begin its gesture.
+
+    Args:
+        rig: a freshly built rig.
+        motion: an expressive motion of the rig's scenario (one an intention asks for).
+        hold_s: how long the person shows the gesture (s, from now).
+
+    Returns:
+        Whether the start was reached (:func:`prepare_start`; the gesture is played either way,
+        so a recording keeps its failed episodes) and the gesture: the intention that asks for
+        ``motion``.
+
+    Raises:
+        KeyError: for a skill no intention asks for as a motion.
+    """
+    prepared = prepare_start(rig, motion)
+    gesture = motion_intentions(rig.scenario)[motion]
+    rig.play([IntentionEvent(0.0, gesture, hold_s=hold_s)])
+    return prepared, gesture
+
+
+def gesture_shown(scenario: Scenario, gesture: str, hold_s: float) -> ScriptIntentionSource:
+    """The robot perceives ``gesture`` for ``hold_s`` from the episode's start, then idle.
+
+    The oracle stand-in for the intention model, for episodes that measure a motion alone.
+
+    Args:
+        scenario: the scenario.
+        gesture: the intention shown.
+        hold_s: for how long (s).
+
+    Returns:
+        The intention source.
+    """
+    shown = IntentionEvent(0.0, gesture, hold_s=hold_s)
+    return ScriptIntentionSource(Script(scenario, duration_s=hold_s, timeline=(shown,)), list(scenario.intentions))
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ import torch
 from torch import nn
 
 from rhino_bt.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from rhino_bt.policies.diffusion.modeling import STD_FLOOR, Normalisation
+from rhino_bt.normalisation import STD_FLOOR, Normalisation, NormalisationParts
 from rhino_bt.policies.diffusion.storage import MotionInputs
 
 KIND = "motion-encoder"
@@ -76,8 +76,10 @@ def clip_velocity(clips: torch.Tensor) -> torch.Tensor:
 
 
 @dataclass(frozen=True)
-class EncoderNormalisation:
-    """What the encoder divides its two inputs by (module docstring).
+class EncoderNormalisation(NormalisationParts):
+    """What the encoder divides its two inputs by (module docstring). Its document is
+    ``{"joints": {"mean", "std"}, "velocity": {...}}``
+    (:class:`~rhino_bt.normalisation.NormalisationParts`).
 
     Args:
         joints: the joints' mean and std (``robot_dim``).
@@ -91,6 +93,7 @@ class EncoderNormalisation:
     velocity: Normalisation
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if self.joints.dim != self.velocity.dim:
             raise ValueError(f"the joints' normalisation is for {self.joints.dim} joints, the velocity's for "
                              f"{self.velocity.dim}")
@@ -130,28 +133,6 @@ class EncoderNormalisation:
         if array.ndim != 3 or len(array) < 1 or array.shape[1] < 2:
             raise ValueError(f"fit the encoder's normalisation on (N >= 1, F >= 2, D) clips, got {array.shape}")
         return cls(Normalisation.fit(array, STD_FLOOR), Normalisation.fit(np.diff(array, axis=1), VELOCITY_STD_FLOOR))
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict: ``{"joints": {...}, "velocity": {...}}``."""
-        return {"joints": self.joints.to_dict(), "velocity": self.velocity.to_dict()}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> EncoderNormalisation:
-        """The normalisation a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict.
-
-        Returns:
-            The normalisation.
-
-        Raises:
-            ValueError: for a missing part or bad vectors.
-        """
-        try:
-            return cls(Normalisation.from_dict(data["joints"]), Normalisation.from_dict(data["velocity"]))
-        except KeyError as exc:
-            raise ValueError(f"an encoder normalisation has 'joints' and 'velocity', this one lacks {exc}") from exc
 
 
 @dataclass(frozen=True)

@@ -25,13 +25,12 @@ import numpy as np
 
 from rhino_bt.datasets.format import TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW
 from rhino_bt.errors import RhinoError
-from rhino_bt.eval.episode import prepare_start, run_skill
+from rhino_bt.eval.episode import gesture_shown, run_skill, start_motion
 from rhino_bt.eval.rig import build_rig
 from rhino_bt.eval.support import resolve_scenario
-from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.policies.base import Policy
 from rhino_bt.runtime.loop import TickFrame
-from rhino_bt.scenario import IntentionEvent, Scenario, Script, motion_intentions
+from rhino_bt.scenario import Scenario, motion_intentions
 from rhino_bt.sim.video import SideBySideRenderer
 
 GESTURE_S = 5.0
@@ -53,15 +52,13 @@ def _play(scenario: Scenario, motion: str, layout: int, person: int, kind: str) 
         The frames (RGB, head camera then overview) and whether the world could be brought to
         the motion's start.
     """
-    gesture = motion_intentions(scenario)[motion]
     rig = build_rig(scenario, layout=layout, person=person, perturb=1, holding={})
     try:
-        if not prepare_start(rig, motion):
+        prepared, gesture = start_motion(rig, motion, GESTURE_S)
+        if not prepared:
             return [], False
-        rig.play([IntentionEvent(0.0, gesture, hold_s=GESTURE_S)])
         policy: Policy = rig.policies("experts", motions=kind).policy_for(scenario.skills[motion])
-        shown = Script(scenario, duration_s=GESTURE_S, timeline=(IntentionEvent(0.0, gesture, hold_s=GESTURE_S),))
-        source = ScriptIntentionSource(shown, list(scenario.intentions))
+        source = gesture_shown(scenario, gesture, GESTURE_S)
         w, h = VIEW
         big = (round(w * ZOOM), round(h * ZOOM))
         renderer = SideBySideRenderer(rig.world.model, ("head_rgb", "overview"), *big)

@@ -32,7 +32,6 @@ import torch.nn.functional as F
 from rhino_bt.eval.metrics import mean_ap, per_class_ap
 from rhino_bt.eval.plots import draw_curves
 from rhino_bt.intent.model.configuration import TrainingConfig, default_config
-from rhino_bt.intent.model.features import Normalisation
 from rhino_bt.intent.model.frames import IntentionFrames
 from rhino_bt.intent.model.modeling import IntentionModel, build_model
 from rhino_bt.intent.model.predict import predict_windows
@@ -55,6 +54,8 @@ from rhino_bt.learn.run import (
     training_device,
     update,
 )
+from rhino_bt.normalisation import Normalisation
+from rhino_bt.sim.perception import FEATURE_DIM
 
 RESUME_KIND = "intention-training"
 """The checkpoint kind of a resume file."""
@@ -121,7 +122,7 @@ def train_intention(
     identity = {"config": config.to_json(), "training": training.to_json(), "data": data_digest(data)}
     resumed = load_resume(resume, RESUME_KIND, identity, model, optimizer, ("config", "training", "data"))
     if resumed is not None:
-        norm = Normalisation.from_json(resumed.documents["normalisation"])
+        norm = Normalisation.from_dict(resumed.documents["normalisation"], dim=FEATURE_DIM)
     history = resumed_history(resumed, out, training.epochs, dist, stream)
     net = dist.wrap(model, dev)
 
@@ -164,7 +165,7 @@ def train_intention(
               f"val mAP {val_map:.4f} ({seconds:.0f} s)", file=stream, flush=True)
         if best.improves(val_map):
             save_model(out, model, norm, _record(data, variant, model, training, history, dist, device))
-        save_resume(resume, RESUME_KIND, identity, model, optimizer, history, {"normalisation": norm.to_json()})
+        save_resume(resume, RESUME_KIND, identity, model, optimizer, history, {"normalisation": norm.to_dict()})
         draw_curves(history, curve_path(out), f"intention model ({variant}) on {data.name}: {len(train)} training "
                     f"frames, {len(val)} validation frames")
         dist.barrier()

@@ -63,7 +63,8 @@ from rhino_bt.datasets.format import Manifest, open_episode
 from rhino_bt.errors import RhinoError
 from rhino_bt.intent.model.configuration import InputLayout
 from rhino_bt.intent.model.features import occupancy_onehot
-from rhino_bt.policies.diffusion.modeling import MotionBatch, MotionNormalisation, Normalisation
+from rhino_bt.normalisation import Normalisation
+from rhino_bt.policies.diffusion.modeling import MotionBatch, MotionNormalisation
 from rhino_bt.policies.diffusion.storage import (
     MOTION_FEATURES,
     MotionInputs,

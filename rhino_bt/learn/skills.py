@@ -133,8 +133,8 @@ class _Batches:
         self.frames = frames
         self.config = config
         self.device = device
-        self.state = torch.as_tensor(norm.normalise_state(frames.state))
-        self.action = torch.as_tensor(norm.normalise_action(frames.action))
+        self.state = torch.as_tensor(norm.state.normalise(frames.state))
+        self.action = torch.as_tensor(norm.action.normalise(frames.action))
         self.success = torch.as_tensor(frames.success)
 
     def batch(self, index: np.ndarray, augment: AugmentConfig | None, generator: torch.Generator | None

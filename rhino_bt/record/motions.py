@@ -35,15 +35,14 @@ import numpy as np
 from rhino_bt.backends.mujoco_sim import objects_in
 from rhino_bt.datasets.format import EPISODES, TRAIN_LAYOUTS_BELOW, TRAIN_PEOPLE_BELOW, EpisodeMeta, write_episode
 from rhino_bt.errors import RhinoError, did_you_mean
-from rhino_bt.eval.episode import prepare_start, prerequisites, run_skill
+from rhino_bt.eval.episode import gesture_shown, prerequisites, run_skill, start_motion
 from rhino_bt.eval.rig import build_rig
 from rhino_bt.eval.support import require_sim, resolve_scenario, scenario_path
-from rhino_bt.intent.source import ScriptIntentionSource
 from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.sim_skills import SKILLS
 from rhino_bt.record.frames import FrameRecorder, occupancy_values
 from rhino_bt.record.runner import TaskWorker, new_manifest, record_tasks
-from rhino_bt.scenario import IntentionEvent, Scenario, Script, motion_intentions
+from rhino_bt.scenario import IntentionEvent, Scenario, motion_intentions
 from rhino_bt.signals import Command
 from rhino_bt.sim.perception import SCENARIO_OBJECTS
 from rhino_bt.sim.success import SkillStart
@@ -108,12 +107,11 @@ def record_motion_task(task: MotionTask, directory: str) -> tuple[str, ...]:
     """Record one motion episode into ``directory`` (a worker process's work)."""
     scenario = resolve_scenario(task.scenario)
     rig = build_rig(scenario, layout=task.layout, person=task.person, perturb=task.perturb, holding={})
-    prepared = prepare_start(rig, task.motion)
+    prepared, _ = start_motion(rig, task.motion, task.gesture_s)
     state = initial_state(scenario)
     for name in prerequisites(scenario, task.motion):
         state = state.apply(scenario.skills[name].transition)
     recorder = FrameRecorder(scenario, objects_in(rig.world, SCENARIO_OBJECTS.get(scenario.world, ())))
-    rig.play([IntentionEvent(0.0, task.gesture, hold_s=task.gesture_s)])
     start = SkillStart.capture(rig.world)
     backend = rig.backend
     still = Command(backend.read(backend.t).robot.q.copy(), source="history")
@@ -123,9 +121,7 @@ def record_motion_task(task: MotionTask, directory: str) -> tuple[str, ...]:
         recorder.add(backend.t, obs, command, state.as_dict())
         backend.write(command)
     # the robot perceives the gesture (the oracle) for as long as the person still shows it
-    shown = IntentionEvent(0.0, task.gesture, hold_s=max(0.5, task.gesture_s - HISTORY_FRAMES * scenario.period_s))
-    oracle = ScriptIntentionSource(Script(scenario, duration_s=task.gesture_s, timeline=(shown,)),
-                                   list(scenario.intentions))
+    oracle = gesture_shown(scenario, task.gesture, max(0.5, task.gesture_s - HISTORY_FRAMES * scenario.period_s))
     outcome = run_skill(rig, task.motion, observers=[recorder], source=oracle)
     from_sim = bool(SKILLS[task.motion].success(rig.world, start))
     meta = EpisodeMeta(

@@ -25,7 +25,8 @@ import numpy as np
 
 from rhino_bt.datasets.format import DatasetError, Manifest, open_episode
 from rhino_bt.intent.model.configuration import InputLayout
-from rhino_bt.intent.model.features import Normalisation, model_inputs
+from rhino_bt.intent.model.features import model_inputs
+from rhino_bt.normalisation import Normalisation
 from rhino_bt.sim.perception import FEATURE_DIM
 
 
@@ -109,6 +110,17 @@ class IntentionFrames:
         return out
 
     def fit_normalisation(self) -> Normalisation:
-        """The normalisation of these frames (the training split's, for a model)."""
-        return Normalisation.fit(self.features, self.valid)
+        """The normalisation of these frames' perceived rows (the training split's, for a model).
+
+        Returns:
+            The per-feature mean and std of the frames where the person was perceived.
+
+        Raises:
+            ValueError: when no frame is perceived, or a perceived frame's features are not finite.
+        """
+        perceived = np.asarray(self.valid, bool)
+        if not perceived.any():
+            raise ValueError(f"no perceived frame to fit the normalisation on, in {len(perceived)} frames of "
+                             f"{len(self.files)} files: the person was never seen; record the data again")
+        return Normalisation.fit(self.features[perceived])
 

@@ -2,9 +2,9 @@
 
 The file (``kind`` ``intention``, :mod:`rhino_bt.checkpoint`) holds the model's
 ``state_dict`` and three metadata documents: ``config`` (:class:`IntentionConfig`),
-``normalisation`` (:class:`Normalisation`) and ``training`` (the command, the data, the epochs'
-scores, the time it took). :func:`load_model` checks the file against the scenario it is to
-serve and says what differs.
+``normalisation`` (the :class:`~rhino_bt.normalisation.Normalisation` of the 67 features) and
+``training`` (the command, the data, the epochs' scores, the time it took). :func:`load_model`
+checks the file against the scenario it is to serve and says what differs.
 """
 
 from __future__ import annotations
@@ -16,8 +16,9 @@ from typing import Any
 
 from rhino_bt.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from rhino_bt.intent.model.configuration import InputLayout, IntentionConfig
-from rhino_bt.intent.model.features import Normalisation
 from rhino_bt.intent.model.modeling import IntentionModel, build_model
+from rhino_bt.normalisation import Normalisation
+from rhino_bt.sim.perception import FEATURE_DIM
 
 KIND = "intention"
 """The checkpoint kind of an intention model."""
@@ -45,7 +46,7 @@ class LoadedModel:
 def save_model(path: Path, model: IntentionModel, norm: Normalisation, training: Mapping[str, Any]) -> None:
     """Write ``model`` with its configuration, normalisation and training record to ``path``."""
     save_checkpoint(path, KIND, model.state_dict(), {
-        "config": model.config.to_json(), "normalisation": norm.to_json(), "training": dict(training),
+        "config": model.config.to_json(), "normalisation": norm.to_dict(), "training": dict(training),
     })
 
 
@@ -59,7 +60,7 @@ def load_model(path: Path, layout: InputLayout | None = None) -> LoadedModel:
     checkpoint = load_checkpoint(path, KIND)
     try:
         config = IntentionConfig.from_json(checkpoint.document("config"))
-        norm = Normalisation.from_json(checkpoint.document("normalisation"))
+        norm = Normalisation.from_dict(checkpoint.document("normalisation"), dim=FEATURE_DIM)
     except ValueError as exc:
         raise CheckpointError(f"{path}: {exc}; train it again") from exc
     if layout is not None and (diff := config.layout.differences(layout)):

@@ -79,7 +79,7 @@ class ACTSkillPolicy:
         if self._hold is None:
             self._hold = np.array(obs.robot.q, dtype=float)
         norm = self.loaded.norm
-        state = norm.normalise_state(np.asarray(obs.robot.q, np.float32)[self.state_index])
+        state = norm.state.normalise(np.asarray(obs.robot.q, np.float32)[self.state_index])
         batch = {OBS_STATE: torch.from_numpy(np.ascontiguousarray(state, np.float32))[None]}
         for view in self.loaded.config.image_views:
             image = obs.images.rgb.get(view)
@@ -93,7 +93,7 @@ class ACTSkillPolicy:
         try:
             with torch.inference_mode():
                 chunk, probability = self.loaded.model.predict_chunk(batch)
-                action = self.ensembler.update(norm.unnormalise_action(chunk[0]))
+                action = self.ensembler.update(norm.action.unnormalise(chunk[0]))
         finally:
             torch.set_num_threads(before)
         q = self._hold.copy()

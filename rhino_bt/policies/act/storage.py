@@ -5,7 +5,8 @@ five metadata documents:
 
 - ``config``: the :class:`~rhino_bt.policies.act.configuration.ACTConfig`;
 - ``normalisation``: the :class:`ACTNormalisation` of the training set (the policy reads and
-  writes normalised joints, the robot does not);
+  writes normalised joints, the robot does not), ``{"state": {"mean": [...], "std": [...]},
+  "action": {...}}``;
 - ``training``: how it was trained (free: the command, the data, the losses, the time);
 - ``skill``: the skill it performs;
 - ``joints``: the names of the state's joints and of the action's, in the vectors' order;
@@ -21,12 +22,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import torch
 
 from rhino_bt.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from rhino_bt.normalisation import Normalisation, NormalisationParts
 from rhino_bt.policies.act.configuration import ACTConfig
 from rhino_bt.policies.act.modeling import ACTPolicy
 from rhino_bt.signals import CameraSpec
@@ -34,146 +36,57 @@ from rhino_bt.signals import CameraSpec
 KIND = "act"
 """The checkpoint kind of an ACT skill policy."""
 
-STD_FLOOR = 1e-2
-"""The smallest standard deviation a joint is divided by: a joint that never moved in the
-demonstrations stays finite, and a small error on it at run time is not read as a huge one."""
-
-ArrayT = TypeVar("ArrayT", np.ndarray, torch.Tensor)
-
-
-def _as(values: np.ndarray, like: ArrayT) -> ArrayT:
-    """``values`` as an array or tensor of ``like``'s type, dtype and device."""
-    if isinstance(like, torch.Tensor):
-        return torch.as_tensor(values, dtype=like.dtype if like.is_floating_point() else torch.float32,
-                               device=like.device)
-    return values.astype(like.dtype if np.issubdtype(like.dtype, np.floating) else np.float32)
-
 
 @dataclass(frozen=True)
-class ACTNormalisation:
+class ACTNormalisation(NormalisationParts):
     """Per-joint mean and standard deviation of the training set's states and actions.
 
-    Args:
-        state_mean: (state_dim,) float32.
-        state_std: (state_dim,) float32, at least :data:`STD_FLOOR`.
-        action_mean: (action_dim,) float32.
-        action_std: (action_dim,) float32, at least :data:`STD_FLOOR`.
+    The policy reads ``state.normalise(q)`` and gives actions that ``action.unnormalise`` takes
+    back to joint targets. Its document is ``{"state": {"mean", "std"}, "action": {...}}``
+    (:class:`~rhino_bt.normalisation.NormalisationParts`).
 
-    Raises:
-        ValueError: for vectors that are not 1D, means and stds of other lengths, or a std that is
-            not positive and finite.
+    Args:
+        state: the joint state's (``state_dim``).
+        action: an action's (``action_dim``).
     """
 
-    state_mean: np.ndarray
-    state_std: np.ndarray
-    action_mean: np.ndarray
-    action_std: np.ndarray
+    state: Normalisation
+    action: Normalisation
 
-    def __post_init__(self) -> None:
-        for name in ("state_mean", "state_std", "action_mean", "action_std"):
-            object.__setattr__(self, name, np.asarray(getattr(self, name), np.float32))
-            if getattr(self, name).ndim != 1:
-                raise ValueError(f"ACTNormalisation.{name} must be a vector, got shape {getattr(self, name).shape}")
-        for part in ("state", "action"):
-            mean, std = getattr(self, f"{part}_mean"), getattr(self, f"{part}_std")
-            if mean.shape != std.shape:
-                raise ValueError(f"ACTNormalisation: {part} mean {mean.shape} and std {std.shape} differ in length")
-            if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(std)) and np.all(std > 0)):
-                raise ValueError(f"ACTNormalisation: the {part} mean must be finite and its std positive and finite")
+    @classmethod
+    def identity(cls, state_dim: int, action_dim: int) -> ACTNormalisation:
+        """Joints read and given as they are (a policy not trained yet).
 
-    @property
-    def state_dim(self) -> int:
-        """Width of the joint state."""
-        return int(self.state_mean.shape[0])
+        Args:
+            state_dim: width of the joint state.
+            action_dim: width of one action.
 
-    @property
-    def action_dim(self) -> int:
-        """Width of one action."""
-        return int(self.action_mean.shape[0])
+        Returns:
+            The normalisation.
+        """
+        return cls(Normalisation.identity(state_dim), Normalisation.identity(action_dim))
 
     @classmethod
     def fit(cls, states: np.ndarray, actions: np.ndarray) -> ACTNormalisation:
         """The normalisation of a training set.
 
         Args:
-            states: (N, state_dim) joint states.
+            states: (..., state_dim) joint states.
             actions: (..., action_dim) actions (frames, or chunks of them).
 
         Returns:
-            The means and stds (at least :data:`STD_FLOOR`), over every row.
+            The means and stds (at least :data:`~rhino_bt.normalisation.STD_FLOOR`), over every row.
 
         Raises:
-            ValueError: for an empty set or non-finite values.
+            ValueError: for an empty set or non-finite values, naming the state or the action.
         """
-        states = np.asarray(states, np.float64)
-        actions = np.asarray(actions, np.float64)
-        rows = {"state": states.reshape(-1, states.shape[-1]), "action": actions.reshape(-1, actions.shape[-1])}
-        for part, values in rows.items():
-            if not len(values):
-                raise ValueError(f"no {part} to fit the normalisation on")
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f"the {part}s to fit the normalisation on hold NaN or infinite values")
-        return cls(*(v for part in ("state", "action") for v in
-                     (rows[part].mean(0), np.maximum(rows[part].std(0), STD_FLOOR))))
-
-    def normalise_state(self, state: ArrayT) -> ArrayT:
-        """(..., state_dim) joint state, as the policy reads it.
-
-        Args:
-            state: a numpy array or a torch tensor.
-
-        Returns:
-            The same type, shape and (floating) dtype.
-        """
-        out: ArrayT = (state - _as(self.state_mean, state)) / _as(self.state_std, state)
-        return out
-
-    def normalise_action(self, action: ArrayT) -> ArrayT:
-        """(..., action_dim) actions, as the policy is trained to give them.
-
-        Args:
-            action: a numpy array or a torch tensor.
-
-        Returns:
-            The same type, shape and (floating) dtype.
-        """
-        out: ArrayT = (action - _as(self.action_mean, action)) / _as(self.action_std, action)
-        return out
-
-    def unnormalise_action(self, action: ArrayT) -> ArrayT:
-        """(..., action_dim) normalised actions, the policy's output, as the robot takes them.
-
-        Args:
-            action: a numpy array or a torch tensor.
-
-        Returns:
-            The same type, shape and (floating) dtype.
-        """
-        out: ArrayT = action * _as(self.action_std, action) + _as(self.action_mean, action)
-        return out
-
-    def to_dict(self) -> dict[str, list[float]]:
-        """A JSON-ready dict of lists."""
-        return {name: getattr(self, name).tolist() for name in ("state_mean", "state_std", "action_mean", "action_std")}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> ACTNormalisation:
-        """The normalisation a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict.
-
-        Returns:
-            The normalisation.
-
-        Raises:
-            ValueError: for a missing vector or a bad one.
-        """
-        try:
-            return cls(*(np.asarray(data[name], np.float32)
-                         for name in ("state_mean", "state_std", "action_mean", "action_std")))
-        except (KeyError, TypeError) as exc:
-            raise ValueError(f"not an ACT normalisation: {exc}") from exc
+        parts: dict[str, Normalisation] = {}
+        for part, values in (("state", states), ("action", actions)):
+            try:
+                parts[part] = Normalisation.fit(values)
+            except ValueError as exc:
+                raise ValueError(f"the {part}s: {exc}") from exc
+        return cls(**parts)
 
 
 @dataclass(frozen=True)
@@ -206,12 +119,12 @@ class LoadedACT:
 def _check_layout(config: ACTConfig, norm: ACTNormalisation, state_joints: Sequence[str],
                   action_joints: Sequence[str]) -> None:
     """Raise ValueError when the joints or the normalisation do not fit the configuration's widths."""
-    if len(state_joints) != config.state_dim or norm.state_dim != config.state_dim:
+    if len(state_joints) != config.state_dim or norm.state.dim != config.state_dim:
         raise ValueError(f"the state is {config.state_dim} wide, but {len(state_joints)} state joints and a "
-                         f"{norm.state_dim}-wide state normalisation were given")
-    if len(action_joints) != config.action_dim or norm.action_dim != config.action_dim:
+                         f"{norm.state.dim}-wide state normalisation were given")
+    if len(action_joints) != config.action_dim or norm.action.dim != config.action_dim:
         raise ValueError(f"an action is {config.action_dim} wide, but {len(action_joints)} action joints and a "
-                         f"{norm.action_dim}-wide action normalisation were given")
+                         f"{norm.action.dim}-wide action normalisation were given")
     if not all(isinstance(j, str) for j in (*state_joints, *action_joints)):
         raise ValueError("joint names must be strings")
 

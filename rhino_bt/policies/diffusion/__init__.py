@@ -16,12 +16,10 @@ from rhino_bt.policies.diffusion.configuration import (
 )
 from rhino_bt.policies.diffusion.modeling import (
     NULL_CLASS,
-    STD_FLOOR,
     MotionBatch,
     MotionDenoiser,
     MotionDiffusion,
     MotionNormalisation,
-    Normalisation,
     cosine_alpha_bar,
     ddim_timesteps,
     motion_loss,
@@ -32,13 +30,11 @@ from rhino_bt.policies.diffusion.modeling import (
 __all__ = [
     "FEEDFORWARD_ACTIVATIONS",
     "NULL_CLASS",
-    "STD_FLOOR",
     "MotionBatch",
     "MotionDenoiser",
     "MotionDiffusion",
     "MotionDiffusionConfig",
     "MotionNormalisation",
-    "Normalisation",
     "cosine_alpha_bar",
     "cpu_config",
     "ddim_timesteps",

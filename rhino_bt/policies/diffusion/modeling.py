@@ -63,20 +63,15 @@ frame.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
 
+from rhino_bt.normalisation import STD_FLOOR, Normalisation, NormalisationParts
 from rhino_bt.policies.diffusion.configuration import MotionDiffusionConfig
-
-STD_FLOOR = 1e-2
-"""The smallest standard deviation a feature is divided by: a feature that never changed in the
-training set stays finite, and a small change of it at run time is not read as a huge one."""
 
 NULL_CLASS = -1
 """The intention value that selects the learned null embedding (no intention: the unconditional
@@ -94,99 +89,10 @@ _COND, _HUMAN, _ROBOT, _FUTURE = range(4)
 
 
 @dataclass(frozen=True)
-class Normalisation:
-    """Per-feature mean and standard deviation: ``(x - mean) / std`` is what a network reads.
-
-    Args:
-        mean: (D,) float32.
-        std: (D,) float32, positive.
-
-    Raises:
-        ValueError: for vectors that are not 1D, of other lengths, not finite, or a std that is
-            not positive.
-    """
-
-    mean: np.ndarray
-    std: np.ndarray
-
-    def __post_init__(self) -> None:
-        for name in ("mean", "std"):
-            object.__setattr__(self, name, np.asarray(getattr(self, name), np.float32))
-            if getattr(self, name).ndim != 1:
-                raise ValueError(f"Normalisation.{name} must be a vector, got shape {getattr(self, name).shape}")
-        if self.mean.shape != self.std.shape:
-            raise ValueError(f"Normalisation: mean {self.mean.shape} and std {self.std.shape} differ in length")
-        if not (np.all(np.isfinite(self.mean)) and np.all(np.isfinite(self.std)) and np.all(self.std > 0)):
-            raise ValueError("Normalisation: the mean must be finite and the std positive and finite")
-
-    @property
-    def dim(self) -> int:
-        """The number of features D."""
-        return int(self.mean.shape[0])
-
-    @classmethod
-    def identity(cls, dim: int) -> Normalisation:
-        """Mean 0 and std 1 for ``dim`` features (values read as they are).
-
-        Args:
-            dim: the number of features.
-
-        Returns:
-            The normalisation.
-        """
-        return cls(np.zeros(dim, np.float32), np.ones(dim, np.float32))
-
-    @classmethod
-    def fit(cls, values: np.ndarray | torch.Tensor, std_floor: float = STD_FLOOR) -> Normalisation:
-        """The normalisation of a training set's features.
-
-        Args:
-            values: (..., D) feature rows (frames, or windows of them); every row counts.
-            std_floor: the smallest std kept (:data:`STD_FLOOR`).
-
-        Returns:
-            The per-feature mean and std (at least ``std_floor``).
-
-        Raises:
-            ValueError: for an empty set, a 0-d array or non-finite values.
-        """
-        array = values.detach().cpu().numpy() if isinstance(values, torch.Tensor) else np.asarray(values)
-        if array.ndim < 1:
-            raise ValueError("a normalisation is fitted on feature rows (..., D), got a scalar")
-        rows = array.astype(np.float64).reshape(-1, array.shape[-1])
-        if not len(rows):
-            raise ValueError("no rows to fit the normalisation on")
-        if not np.all(np.isfinite(rows)):
-            raise ValueError("the rows to fit the normalisation on hold NaN or infinite values")
-        return cls(rows.mean(0), np.maximum(rows.std(0), std_floor))
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict: ``{"mean": [...], "std": [...]}``."""
-        return {"mean": self.mean.tolist(), "std": self.std.tolist()}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Normalisation:
-        """The normalisation a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict.
-
-        Returns:
-            The normalisation.
-
-        Raises:
-            ValueError: for a missing key or bad vectors.
-        """
-        try:
-            return cls(np.asarray(data["mean"], np.float32), np.asarray(data["std"], np.float32))
-        except KeyError as exc:
-            raise ValueError(f"a normalisation dict has 'mean' and 'std', this one lacks {exc}") from exc
-
-
-@dataclass(frozen=True)
-class MotionNormalisation:
+class MotionNormalisation(NormalisationParts):
     """The normalisation of the model's two kinds of input: the human frames and the robot joints
-    (the robot's also normalises the predicted future, which is robot joints).
+    (the robot's also normalises the predicted future, which is robot joints). Its document is
+    ``{"human": {"mean", "std"}, "robot": {...}}`` (:class:`~rhino_bt.normalisation.NormalisationParts`).
 
     Args:
         human: the human features' (``human_dim``).
@@ -226,28 +132,6 @@ class MotionNormalisation:
             ValueError: for an empty set or non-finite values.
         """
         return cls(Normalisation.fit(human, std_floor), Normalisation.fit(robot, std_floor))
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict: ``{"human": {...}, "robot": {...}}``."""
-        return {"human": self.human.to_dict(), "robot": self.robot.to_dict()}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> MotionNormalisation:
-        """The normalisation a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict.
-
-        Returns:
-            The normalisation.
-
-        Raises:
-            ValueError: for a missing part or bad vectors.
-        """
-        try:
-            return cls(Normalisation.from_dict(data["human"]), Normalisation.from_dict(data["robot"]))
-        except KeyError as exc:
-            raise ValueError(f"a motion normalisation dict has 'human' and 'robot', this one lacks {exc}") from exc
 
 
 @dataclass(frozen=True)
