@@ -18,7 +18,9 @@ import torch
 from rhino_bt.cli import main
 from rhino_bt.dsl import load_scenario
 from rhino_bt.errors import ScenarioError
-from rhino_bt.policies.base import PolicyFailure, PolicyInput
+from rhino_bt.eval.episode import gesture_shown, prepare_start, run_skill, start_motion, start_skill
+from rhino_bt.eval.rig import build_rig
+from rhino_bt.policies.base import Policy, PolicyFailure, PolicyInput, PolicyOutput
 from rhino_bt.policies.diffusion import MotionDiffusion, MotionNormalisation, cpu_config
 from rhino_bt.policies.diffusion.policy import LEAD_FRAMES, DiffusionMotionPolicy
 from rhino_bt.policies.diffusion.storage import (
@@ -28,10 +30,11 @@ from rhino_bt.policies.diffusion.storage import (
     motion_inputs,
     save_motion_model,
 )
+from rhino_bt.policies.experts.motions import ClearedMotion
 from rhino_bt.policies.learned import LearnedPolicies
 from rhino_bt.policies.standin import DryPolicies, ForcedOutcomes
 from rhino_bt.robots.h1 import H1
-from rhino_bt.scenario import Scenario
+from rhino_bt.scenario import Scenario, Skill
 from rhino_bt.signals import Observation, RobotState
 
 torch.set_num_threads(1)
@@ -227,5 +230,53 @@ def test_tick_sim_with_learned_motions_plays_the_wave_from_the_model(tmp_path: P
     rows = [json.loads(line) for line in log.read_text().splitlines()]
     waving = [r for r in rows if r["skill"] == "wave"]
     assert len(waving) > 60  # the motion ran while the person waved
-    assert {r["phase"] for r in waving} <= {"generating", "playing"}  # by the diffusion policy, not the expert
+    model = [i for i, r in enumerate(waving) if r["phase"] in ("generating", "playing")]
+    assert len(model) > 30 and model == list(range(model[0], len(waving)))  # by the diffusion policy to the end
+    assert "wave" not in {r["phase"] for r in waving}  # before it only the clearing moves, not the expert's wave
     assert all(r["progress"] is None for r in waving)  # a motion ends by the rules, not by progress
+
+
+@pytest.mark.parametrize("name", ["dining", "office"])
+def test_each_scenario_ships_the_motion_model_its_motion_skills_name(name: str) -> None:
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    motions = [n for n, s in scenario.skills.items() if s.policy.type == "diffusion"]
+    factory = LearnedPolicies(scenario, H1, DryPolicies(H1, ForcedOutcomes(())), only=motions, lockstep=True)
+    assert factory.views() == ()  # every checkpoint line checked: the file exists and fits the scenario
+    built = {n: factory.policy_for(scenario.skills[n]) for n in motions}
+    assert motions and all(isinstance(p, DiffusionMotionPolicy) for p in built.values())
+    assert all(p.loaded.training.get("history") for p in built.values())  # trained, not a fresh model
+
+
+class _Phases:
+    """A policy's phases, tick by tick."""
+
+    def __init__(self, inner: Policy) -> None:
+        self.inner = inner
+        self.phases: list[str | None] = []
+
+    def reset(self, skill: Skill, observation: Observation, start_pose: np.ndarray) -> None:
+        self.inner.reset(skill, observation, start_pose)
+
+    def step(self, inputs: PolicyInput) -> PolicyOutput:
+        out = self.inner.step(inputs)
+        self.phases.append(out.phase)
+        return out
+
+
+def test_in_the_simulation_a_generated_motion_first_takes_the_hand_off_the_table() -> None:
+    scenario = load_scenario(SCENARIOS / "office.yaml")
+    rig = build_rig(scenario, layout=0, person=50, perturb=0, holding={})
+    assert prepare_start(rig, "place_stamp")
+    start_skill(rig, "place_stamp")
+    assert run_skill(rig, "place_stamp").success  # the right hand ends over the table, beside the hat rack
+    cap = rig.world.object_pos("cap").copy()
+    prepared, gesture = start_motion(rig, "wave", 3.0)
+    policy = rig.policies("experts", motions="learned").policy_for(scenario.skills["wave"])
+    assert prepared and isinstance(policy, ClearedMotion) and isinstance(policy.motion, DiffusionMotionPolicy)
+    watched = _Phases(policy)
+    run_skill(rig, "wave", policy=watched, source=gesture_shown(scenario, gesture, 3.0))
+    generated = [i for i, p in enumerate(watched.phases) if p in ("generating", "playing")]
+    assert generated and generated[0] > 0  # the clearing moves came first
+    assert all(p not in ("generating", "playing") for p in watched.phases[:generated[0]])
+    assert "up_right" in watched.phases[:generated[0]]  # the hand over the table went up before the model moved it
+    assert np.linalg.norm(rig.world.object_pos("cap") - cap) < 0.01  # the cap stays on its rack

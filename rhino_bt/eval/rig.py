@@ -41,6 +41,7 @@ from rhino_bt.intent.source import IntentionSource, intention_source
 from rhino_bt.occupancy import initial_state
 from rhino_bt.policies.base import Policy, PolicyFactory, ReturnPolicy
 from rhino_bt.policies.experts import ExpertPolicies
+from rhino_bt.policies.experts.motions import ClearedMotion, motion_clearance
 from rhino_bt.policies.learned import LearnedPolicies, learned_selection
 from rhino_bt.policies.sim_standin import SimStandInPolicies
 from rhino_bt.policies.standin import ForcedOutcomes
@@ -140,7 +141,8 @@ class SimRig:
             only = learned_selection(self.scenario, skills=kind == "learned", motions=motions == "learned",
                                      named=learned)
             fallback = self.policies("experts" if kind == "learned" else kind)
-            factory = LearnedPolicies(self.scenario, self.profile, fallback, only=only, lockstep=True)
+            factory = LearnedPolicies(self.scenario, self.profile, fallback, only=only, lockstep=True,
+                                      motion_lead_in=self._cleared)
             views = factory.views()
             if views:
                 self.backend.set_cameras(views)
@@ -151,6 +153,11 @@ class SimRig:
         if kind == "standin":
             return SimStandInPolicies(self.world, self.kinematics, self.profile, self.outcomes)
         raise ValueError(f"unknown policies {kind!r}; known: {', '.join(POLICY_KINDS)}")
+
+    def _cleared(self, skill: Skill, motion: Policy) -> Policy:
+        """A generated motion that starts as the experts' do: the hands off the table first."""
+        return ClearedMotion(motion, motion_clearance(skill.name, self.world, self.kinematics, self.profile,
+                                                      self.human))
 
     def loop(
         self,

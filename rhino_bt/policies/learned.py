@@ -9,7 +9,9 @@
   (:class:`~rhino_bt.policies.diffusion.policy.DiffusionMotionPolicy`), one file read once for
   every motion skill that names it, conditioned on the intention that asks for the skill.
   ``lockstep`` says whether a late generation is awaited (the simulation) or held through (the
-  robot).
+  robot). ``motion_lead_in`` wraps it so that it starts as the run's motions start: in the
+  simulation the experts' moves that first take the hands off the table (a motion may follow a
+  skill that left a hand over it, and the model learned from starts at rest).
 - Every other type (idle, scripted) is the *fallback* factory's: in the simulation the scripted
   experts. Which skills are learned and which fall back, :meth:`LearnedPolicies.kinds` says, and
   the run's summary prints it.
@@ -20,7 +22,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from rhino_bt.checkpoint import CheckpointError
@@ -80,6 +82,9 @@ class LearnedPolicies:
             skill whose type is learned.
         lockstep: the motion policies await a late generation (a simulated clock) instead of
             holding through it (the robot's).
+        motion_lead_in: wraps a motion skill's generated policy (the skill and the policy in,
+            the policy the tree runs out): how the run's motions start. None: the model from
+            the pose the skill starts in.
 
     Raises:
         rhino_bt.errors.ScenarioError: at the skill's ``checkpoint:`` line, for a file that does
@@ -87,12 +92,14 @@ class LearnedPolicies:
     """
 
     def __init__(self, scenario: Scenario, profile: RobotProfile, fallback: PolicyFactory,
-                 only: Sequence[str] | None = None, *, lockstep: bool = False) -> None:
+                 only: Sequence[str] | None = None, *, lockstep: bool = False,
+                 motion_lead_in: Callable[[Skill, Policy], Policy] | None = None) -> None:
         self.scenario = scenario
         self.profile = profile
         self.fallback = fallback
         self.only = None if only is None else frozenset(only)
         self.lockstep = lockstep
+        self.motion_lead_in = motion_lead_in
         self._loaded: dict[str, LoadedACT] = {}
         self._motions: dict[Path, LoadedMotionModel] = {}
 
@@ -178,8 +185,9 @@ class LearnedPolicies:
             return self.fallback.policy_for(skill)
         if skill.policy.type == "diffusion":
             intention = motion_intentions(self.scenario)[skill.name]
-            return DiffusionMotionPolicy(self.load_motion(skill), self.profile, skill, intention,
-                                         lockstep=self.lockstep)
+            generated = DiffusionMotionPolicy(self.load_motion(skill), self.profile, skill, intention,
+                                              lockstep=self.lockstep)
+            return generated if self.motion_lead_in is None else self.motion_lead_in(skill, generated)
         return ACTSkillPolicy(self.load(skill), self.profile)
 
     def return_policy(self, skill: Skill) -> ReturnPolicy:

@@ -481,8 +481,26 @@ def motion_expert(
     Raises:
         KeyError: for a skill that is not a motion.
     """
-    clearance = _MotionClearance(world, kinematics, profile, skill, human)
+    clearance = motion_clearance(skill, world, kinematics, profile, human)
     return ClearedMotion(MotionExpert(skill, world, kinematics, profile, human, carrier=clearance), clearance)
+
+
+def motion_clearance(
+    skill: str, world: World, kinematics: H1Kinematics, profile: RobotProfile, human: object | None = None
+) -> TableClearance:
+    """The moves that take the hands off the table before the motion ``skill`` (:class:`ClearedMotion`).
+
+    Args:
+        skill: the motion skill's name (which arms it raises: :data:`MOTION_ARMS`).
+        world: the simulated world.
+        kinematics: the robot's pinocchio model.
+        profile: the robot profile.
+        human: the leader human, or None.
+
+    Returns:
+        The clearing moves, to run until they are :attr:`~TableClearance.finished`.
+    """
+    return _MotionClearance(world, kinematics, profile, skill, human)
 
 
 MOTION_ARMS: dict[str, tuple[str, ...]] = {
@@ -520,13 +538,16 @@ class ClearedMotion:
       beside it (a cap on its rack, a tissue box).
     - When they are done, the motion starts from the last command; its progress is None, as
       the motion's.
+    - The motion is any policy: the expert's, or in the simulation the motion diffusion model's
+      (its demonstrations start from the arms at rest, behind the table's edge, as the
+      clearing moves leave them).
 
     Args:
-        motion: the motion expert.
-        clearance: the clearing moves.
+        motion: the motion's policy.
+        clearance: the clearing moves (:func:`motion_clearance`).
     """
 
-    def __init__(self, motion: MotionExpert, clearance: TableClearance) -> None:
+    def __init__(self, motion: Policy, clearance: TableClearance) -> None:
         self.motion = motion
         self.clearance = clearance
         self._skill: Skill
