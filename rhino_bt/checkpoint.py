@@ -68,6 +68,25 @@ class Checkpoint:
             raise CheckpointError(f"{self.path}: no {name!r} in its metadata; train it again with this rhino-bt")
         return self.documents[name]
 
+    def load_weights(self, model: torch.nn.Module) -> None:
+        """Its tensors into ``model``'s weights and buffers, then eval mode.
+
+        Each tensor is cast to the dtype of the weight it fills (a compact float16 file into
+        float32 weights).
+
+        Args:
+            model: the network its configuration builds.
+
+        Raises:
+            CheckpointError: when the tensors do not fit the network (names or shapes).
+        """
+        try:
+            model.load_state_dict(dict(self.tensors))
+        except RuntimeError as exc:
+            raise CheckpointError(f"{self.path}: its weights do not fit its configuration ({exc}); "
+                                  "train it again") from exc
+        model.eval()
+
 
 def save_checkpoint(path: Path, kind: str, tensors: Mapping[str, torch.Tensor], documents: Mapping[str, Any]) -> None:
     """Write a checkpoint whole or not at all (a temporary file, then a rename).

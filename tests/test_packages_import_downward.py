@@ -42,7 +42,8 @@ STACK: list[tuple[str, ...]] = [
     # (intention sources, the learned intention model) sits beside policies/: both turn what the
     # robot perceives into what the tree uses, and both may read the simulation's perception
     # vocabulary; checkpoint is the safetensors file every learned part is stored in, and
-    # normalisation the per-feature mean and std every learned part reads its inputs through.
+    # normalisation the per-feature mean and std every learned part reads its inputs through,
+    # config_document how a learned part's configuration is stored as a document.
     ("cli",),
     ("bench", "render", "learn", "record"),
     ("baseline", "eval"),
@@ -55,7 +56,7 @@ STACK: list[tuple[str, ...]] = [
     ("dsl",),
     ("robots", "occupancy", "datasets", "checkpoint"),
     ("scenario",),
-    ("signals", "worlds", "errors", "normalisation"),
+    ("signals", "worlds", "errors", "normalisation", "config_document"),
 ]
 
 SIM_MUST_NOT_IMPORT = frozenset({

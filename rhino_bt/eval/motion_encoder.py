@@ -40,15 +40,16 @@ the metadata documents ``config`` (:class:`MotionEncoderConfig`), ``normalisatio
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from torch import nn
 
 from rhino_bt.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from rhino_bt.config_document import ConfigDocument
 from rhino_bt.normalisation import STD_FLOOR, Normalisation, NormalisationParts
 from rhino_bt.policies.diffusion.storage import MotionInputs
 
@@ -136,7 +137,7 @@ class EncoderNormalisation(NormalisationParts):
 
 
 @dataclass(frozen=True)
-class MotionEncoderConfig:
+class MotionEncoderConfig(ConfigDocument):
     """The encoder's sizes (module docstring).
 
     Args:
@@ -152,6 +153,8 @@ class MotionEncoderConfig:
         ValueError: for a size that is not a positive integer, an even kernel, or a dropout
             outside [0, 1).
     """
+
+    described_as: ClassVar[str] = "a motion encoder configuration"
 
     robot_dim: int
     n_classes: int
@@ -171,31 +174,6 @@ class MotionEncoderConfig:
                              f"got {self.kernel}")
         if isinstance(self.dropout, bool) or not isinstance(self.dropout, (int, float)) or not 0 <= self.dropout < 1:
             raise ValueError(f"MotionEncoderConfig.dropout must be in [0, 1), got {self.dropout!r}")
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict of every field."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> MotionEncoderConfig:
-        """The configuration a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict; missing optional fields take their defaults.
-
-        Returns:
-            The configuration.
-
-        Raises:
-            ValueError: for an unknown field, a missing required one, or a bad value.
-        """
-        unknown = sorted(set(data) - {f.name for f in fields(cls)})
-        if unknown:
-            raise ValueError(f"not a motion encoder configuration: unknown fields {unknown}")
-        try:
-            return cls(**dict(data))
-        except TypeError as exc:
-            raise ValueError(f"not a motion encoder configuration: {exc}") from exc
 
 
 class MotionEncoder(nn.Module):
@@ -403,9 +381,5 @@ def load_motion_encoder(path: Path) -> LoadedMotionEncoder:
         model = MotionEncoder(config, normalisation)
     except (ValueError, TypeError) as exc:
         raise CheckpointError(f"{path}: {exc}; train it again ({TRAIN_HINT})") from exc
-    try:
-        model.load_state_dict(dict(checkpoint.tensors))
-    except RuntimeError as exc:
-        raise CheckpointError(f"{path}: its weights do not fit its configuration ({exc}); train it again") from exc
-    model.eval()
+    checkpoint.load_weights(model)
     return LoadedMotionEncoder(model, config, inputs, checkpoint.documents.get("training", {}), path)

@@ -67,10 +67,6 @@ def load_model(path: Path, layout: InputLayout | None = None) -> LoadedModel:
         raise CheckpointError(f"{path}: trained for another scenario layout ({'; '.join(diff)}); train it again "
                               "on a recording of this scenario")
     model = build_model(config)
-    try:
-        model.load_state_dict(dict(checkpoint.tensors))
-    except RuntimeError as exc:
-        raise CheckpointError(f"{path}: its weights do not fit its configuration ({exc}); train it again") from exc
-    model.eval()
+    checkpoint.load_weights(model)
     training = checkpoint.documents.get("training", {})
     return LoadedModel(model, config, norm, training, path)

@@ -23,9 +23,11 @@ rhino-bt's own additions to LeRobot's fields are the input layout (``state_dim``
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, fields
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
+
+from rhino_bt.config_document import ConfigDocument
 
 OBS_STATE = "observation.state"
 """The batch key of the normalised joint state, (B, state_dim)."""
@@ -45,7 +47,7 @@ FEEDFORWARD_ACTIVATIONS = ("relu", "gelu")
 
 
 @dataclass(frozen=True)
-class ACTConfig:
+class ACTConfig(ConfigDocument):
     """An ACT policy (module docstring); the sizes' defaults are :func:`cpu_config`'s.
 
     Args:
@@ -81,6 +83,8 @@ class ACTConfig:
     Raises:
         ValueError: for a value out of range or an unknown name (the message says which).
     """
+
+    described_as: ClassVar[str] = "an ACT configuration"
 
     state_dim: int
     action_dim: int
@@ -158,28 +162,6 @@ class ACTConfig:
         data["image_views"] = list(self.image_views)
         data["image_size"] = list(self.image_size)
         return data
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> ACTConfig:
-        """The configuration a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict; missing optional fields take their defaults.
-
-        Returns:
-            The configuration, its tuples restored.
-
-        Raises:
-            ValueError: for an unknown field, a missing required one, or a bad value.
-        """
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"not an ACT configuration: unknown fields {unknown}")
-        try:
-            return cls(**dict(data))
-        except TypeError as exc:
-            raise ValueError(f"not an ACT configuration: {exc}") from exc
 
 
 def cpu_config(state_dim: int, action_dim: int, views: Sequence[str] = ("head",),

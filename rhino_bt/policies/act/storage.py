@@ -204,10 +204,6 @@ def load_act(path: Path, skill: str | None = None) -> LoadedACT:
         raise CheckpointError(f"{path}: a policy of skill {found!r}, expected {skill!r}; "
                               f"give the file of the {skill} policy")
     model = ACTPolicy(config)
-    try:
-        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in checkpoint.tensors.items()})
-    except RuntimeError as exc:
-        raise CheckpointError(f"{path}: its weights do not fit its configuration ({exc}); train it again") from exc
-    model.eval()
+    checkpoint.load_weights(model)
     return LoadedACT(model, config, norm, found, state_joints, action_joints,
                      checkpoint.documents.get("training", {}), path, views)

@@ -32,16 +32,17 @@ intention (every sample is unconditional).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from rhino_bt.config_document import ConfigDocument
 
 FEEDFORWARD_ACTIVATIONS = ("relu", "gelu")
 """The activations of the transformer layers' feed-forward blocks."""
 
 
 @dataclass(frozen=True)
-class MotionDiffusionConfig:
+class MotionDiffusionConfig(ConfigDocument):
     """The interactive-motion model (module docstring); the sizes' defaults are the paper's.
 
     Args:
@@ -76,6 +77,8 @@ class MotionDiffusionConfig:
     Raises:
         ValueError: for a value out of range or an unknown name (the message says which).
     """
+
+    described_as: ClassVar[str] = "a motion diffusion configuration"
 
     human_dim: int
     robot_dim: int
@@ -136,32 +139,6 @@ class MotionDiffusionConfig:
     def robot_input_dim(self) -> int:
         """Width of one robot history token's input: the joints and the occupancy one-hot."""
         return self.robot_dim + self.occupancy_dim
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict of every field."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> MotionDiffusionConfig:
-        """The configuration a :meth:`to_dict` dict describes.
-
-        Args:
-            data: the dict; missing optional fields take their defaults.
-
-        Returns:
-            The configuration.
-
-        Raises:
-            ValueError: for an unknown field, a missing required one, or a bad value.
-        """
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"not a motion diffusion configuration: unknown fields {unknown}")
-        try:
-            return cls(**dict(data))
-        except TypeError as exc:
-            raise ValueError(f"not a motion diffusion configuration: {exc}") from exc
 
 
 def paper_config(human_dim: int, robot_dim: int, occupancy_dim: int, n_classes: int,

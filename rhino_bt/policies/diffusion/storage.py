@@ -340,14 +340,10 @@ def load_motion_model(path: Path) -> LoadedMotionModel:
         model = MotionDiffusion(config, normalisation)
     except (ValueError, TypeError) as exc:
         raise CheckpointError(f"{path}: {exc}; train it again ({TRAIN_HINT})") from exc
-    try:
-        model.load_state_dict(dict(checkpoint.tensors))
-    except RuntimeError as exc:
-        raise CheckpointError(f"{path}: its weights do not fit its configuration ({exc}); train it again") from exc
+    checkpoint.load_weights(model)
     if not _same_normalisation(normalisation, model.normalisation):
         raise CheckpointError(f"{path}: its normalisation document and its weights' normalisation differ; "
                               "train it again")
-    model.eval()
     return LoadedMotionModel(model, config, normalisation, inputs, checkpoint.documents.get("training", {}), path)
 
 
